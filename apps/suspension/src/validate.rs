@@ -75,14 +75,15 @@ impl Plan {
         }
     }
 
-    /// The full plan: 2D N = 2000 at φ_A ∈ {0.72, 0.76, 0.78, 0.79} and 3D N = 500 at
-    /// φ ∈ {0.50, 0.54, 0.56, 0.57}, σ̃ ∈ {0.1, 0.5, 1, 2, 5, 10, 50}, 6 strain units (2
-    /// transient). Many hours on two cores: run it across sessions.
+    /// The full plan: 2D N = 1000 at φ_A ∈ {0.72, 0.76, 0.78, 0.79} and 3D N = 500 at
+    /// φ ∈ {0.50, 0.54, 0.56, 0.57}, σ̃ ∈ {0.1, 0.5, 1, 2, 5, 10, 50}, 4 strain units (1
+    /// transient): twice the quick N, 2.7× its strain, 56 points. Several hours on two cores
+    /// (N = 2000 and 6 strains would be about a day): run it across sessions.
     pub fn full() -> Plan {
         let stresses = [0.1, 0.5, 1.0, 2.0, 5.0, 10.0, 50.0];
         let mut points = Vec::new();
         for (dim, particles, phis) in [
-            (2, 2000, [0.72, 0.76, 0.78, 0.79]),
+            (2, 1000, [0.72, 0.76, 0.78, 0.79]),
             (3, 500, [0.50, 0.54, 0.56, 0.57]),
         ] {
             for phi in phis {
@@ -99,8 +100,8 @@ impl Plan {
         Plan {
             quick: false,
             points,
-            strain: 6.0,
-            transient: 2.0,
+            strain: 4.0,
+            transient: 1.0,
             fidelity: Fidelity::Full,
         }
     }
