@@ -23,9 +23,11 @@ fn measure<S: Space>(c: &Config, warm: usize, steps: usize) {
     let clock = Instant::now();
     let mut pairs = 0usize;
     let mut gaps = 0usize;
+    let mut iterations = 0usize;
     for _ in 0..steps {
         s.compute().expect("step");
         pairs += s.state.contacts.len();
+        iterations += s.state.iterations;
         gaps += s.state.gaps.len();
         let dt = s.choose_dt();
         s.advance(dt, None);
@@ -51,13 +53,14 @@ fn measure<S: Space>(c: &Config, warm: usize, steps: usize) {
     );
     println!(
         "  per step (ms): pairs {:.3}, prepare {:.3}, solve {:.3}, compute total {:.3}; \
-         contacts {:.0}, gaps {:.0}",
+         contacts {:.0}, gaps {:.0}, solver iterations {:.1}",
         per(s.times.pairs - t0.pairs),
         per(s.times.prepare - t0.prepare),
         per(s.times.solve - t0.solve),
         per(s.times.total - t0.total),
         pairs as f64 / steps as f64,
-        gaps as f64 / steps as f64
+        gaps as f64 / steps as f64,
+        iterations as f64 / steps as f64
     );
     if let Some(f) = s.solver().factor_stats() {
         println!(
@@ -86,11 +89,7 @@ fn main() {
             "normal" => Fidelity::Normal,
             _ => Fidelity::Full,
         },
-        solver: if get(5, "cholesky") == "pcg" {
-            SolverMethod::Pcg
-        } else {
-            SolverMethod::Cholesky
-        },
+        solver: SolverMethod::parse(&get(5, "cholesky")).expect("SOLVER: cholesky|lagged|pcg"),
         seed: 3,
         ..Config::default()
     };

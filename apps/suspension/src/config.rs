@@ -99,7 +99,8 @@ pub struct Config {
     /// Pairs with reduced gap `ξ = 2h/(a_i+a_j)` below this lubricate (`normal`/`full`).
     pub xi_max: f64,
     /// Linear solver of the `normal`/`full` levels: `cholesky` (sparse, one factorisation per
-    /// step) or `pcg` (block-Jacobi conjugate gradients). The drag level always uses its
+    /// step), `lagged` (a factor reused as conjugate-gradient preconditioner while it pays)
+    /// or `pcg` (block-Jacobi conjugate gradients). The drag level always uses its
     /// diagonal-preconditioned CG.
     pub solver: SolverMethod,
     /// Frame output format.

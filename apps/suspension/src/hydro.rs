@@ -158,6 +158,9 @@ pub trait ResistanceSolver<S: Space>: Send {
     fn factor_stats(&self) -> Option<crate::sparse_solve::FactorStats> {
         None
     }
+    /// Forgets state carried from step to step beyond the guesses (the lagged factor), so
+    /// that the next steps depend only on what a checkpoint stores.
+    fn restart(&mut self) {}
 }
 
 /// One-body drag plus `Bᵀ D B` pair blocks, solved by conjugate gradients with a Jacobi

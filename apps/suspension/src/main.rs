@@ -86,8 +86,9 @@ struct RunArgs {
     /// Lubrication range in reduced gap ξ = 2h/(a_i+a_j) (normal/full; default 0.5).
     #[arg(long = "xi-max")]
     xi_max: Option<f64>,
-    /// Linear solver of normal/full: cholesky (default) or pcg.
-    #[arg(long, value_parser = ["cholesky", "pcg"])]
+    /// Linear solver of normal/full: cholesky (default), lagged (a factor reused as CG
+    /// preconditioner over several steps) or pcg (block-Jacobi CG).
+    #[arg(long, value_parser = ["cholesky", "lagged", "pcg"])]
     solver: Option<String>,
     /// Frame format: columnar (Parquet chunks) or lfdem (Parquet plus LF_DEM text).
     #[arg(long, value_parser = ["columnar", "lfdem"])]
@@ -157,11 +158,7 @@ fn build_config(a: &RunArgs) -> Result<Config> {
         c.xi_max = v;
     }
     if let Some(v) = &a.solver {
-        c.solver = if v == "pcg" {
-            SolverMethod::Pcg
-        } else {
-            SolverMethod::Cholesky
-        };
+        c.solver = SolverMethod::parse(v).expect("clap checked the name");
     }
     if let Some(v) = &a.format {
         c.format = if v == "lfdem" {

@@ -405,6 +405,7 @@ fn drive<S: Space>(
             // After the advance: the state is the start of the next step, and the solver's
             // guesses are this step's solutions, exactly as the uninterrupted run has them.
             checkpoint(&sim, dir, hash, frames, chunks, false)?;
+            sim.restart_solver();
         }
         if sim.step.is_multiple_of(50) {
             pb.set_position((sim.strain.max(0.0) * 1000.0) as u64);

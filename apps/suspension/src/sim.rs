@@ -414,6 +414,12 @@ impl<S: Space> Simulation<S> {
         self.solver.as_ref()
     }
 
+    /// Drops what the solver carries between steps beyond the guesses (see
+    /// [`ResistanceSolver::restart`]): called at every checkpoint, where a resumed run starts.
+    pub fn restart_solver(&mut self) {
+        self.solver.restart();
+    }
+
     /// Neighbour-list rebuild count.
     pub fn neighbor_builds(&self) -> usize {
         self.neighbors.builds

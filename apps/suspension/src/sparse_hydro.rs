@@ -29,7 +29,31 @@ pub enum SolverMethod {
     /// Block-Jacobi preconditioned conjugate gradients (relative tolerance 10⁻¹²),
     /// warm-started from the previous step's velocities.
     Pcg,
+    /// Sparse Cholesky refreshed only when it stops paying: in between, conjugate gradients
+    /// preconditioned by the last factor (that of a nearby matrix) solve to 10⁻¹²,
+    /// warm-started. The factor is refreshed when the last step's iterations cost more than
+    /// the average step since the factor (factor included, at [`lag_factor_cost`]
+    /// iterations), after [`LAG_MAX_AGE`] steps, and at every checkpoint (so that a resumed
+    /// run repeats the uninterrupted one bit for bit).
+    Lagged,
 }
+
+/// A factor is never used as preconditioner for more steps than this.
+pub const LAG_MAX_AGE: usize = 200;
+
+/// The cost of a factorisation in preconditioned iterations (both right-hand sides), as
+/// measured (`examples/step_cost`): ≈ 7 for the 2D monolayer, ≈ 11 for 3D with rotations.
+/// A fixed number rather than a timing keeps the refresh decisions, and so the run,
+/// reproducible.
+pub fn lag_factor_cost(dofs_per_particle: usize) -> f64 {
+    if dofs_per_particle >= 6 {
+        11.0
+    } else {
+        7.0
+    }
+}
+/// A lagged solve still unconverged after this many iterations is redone directly.
+const LAG_GIVE_UP_ITERATIONS: usize = 50;
 
 impl SolverMethod {
     /// Name as written in configs.
@@ -37,8 +61,29 @@ impl SolverMethod {
         match self {
             SolverMethod::Cholesky => "cholesky",
             SolverMethod::Pcg => "pcg",
+            SolverMethod::Lagged => "lagged",
         }
     }
+
+    /// Parses a config name.
+    pub fn parse(name: &str) -> Option<Self> {
+        [Self::Cholesky, Self::Pcg, Self::Lagged]
+            .into_iter()
+            .find(|m| m.as_str() == name)
+    }
+}
+
+/// Where the lagged method stands with its factor.
+#[derive(Clone, Copy, Debug, Default)]
+struct Lag {
+    /// Factor at the next prepare.
+    refresh: bool,
+    /// The current matrix was factorised in this step's prepare: solve directly.
+    factored_now: bool,
+    /// Steps since the factor was computed.
+    age: usize,
+    /// Iterations spent since the factor was computed.
+    spent: usize,
 }
 
 /// Sparse solver of the lubricated resistance problem (see the module docs).
@@ -57,6 +102,7 @@ pub struct SparseSolver<S: Space> {
     block: Vec<f64>,
     /// Conjugate-gradient stopping rule (the PCG method).
     pub pcg: PcgOptions,
+    lag: Lag,
     _space: std::marker::PhantomData<S>,
 }
 
@@ -123,6 +169,10 @@ impl<S: Space> SparseSolver<S> {
                 tolerance: 1e-12,
                 max_iterations: 20_000,
             },
+            lag: Lag {
+                refresh: true,
+                ..Lag::default()
+            },
             _space: std::marker::PhantomData,
         }
     }
@@ -149,6 +199,11 @@ impl<S: Space> SparseSolver<S> {
 
     fn flatten(&self, q: &[Gen<S>], out: &mut Vec<f64>) {
         out.clear();
+        self.append_flat(q, out);
+    }
+
+    /// Appends the solved-for components of `q` to `out` (the layout of the right-hand sides).
+    fn append_flat(&self, q: &[Gen<S>], out: &mut Vec<f64>) {
         for g in q {
             let v = S::to3(g.v);
             let w = S::ang_to3(g.w);
@@ -186,6 +241,13 @@ impl<S: Space> SparseSolver<S> {
     }
 
     fn solve_flat(&mut self, nrhs: usize, guesses: &[&[Gen<S>]]) -> Result<SolveStats, SimError> {
+        // Guesses flattened with the layout of the right-hand sides (iterative methods only).
+        let mut x = Vec::new();
+        if self.method != SolverMethod::Cholesky {
+            for guess in guesses.iter().take(nrhs) {
+                self.append_flat(guess, &mut x);
+            }
+        }
         let m = self
             .matrix
             .as_mut()
@@ -200,30 +262,62 @@ impl<S: Space> SparseSolver<S> {
                     residual: 0.0,
                 })
             }
+            SolverMethod::Lagged => {
+                let direct = |m: &mut SparseResistance, flat: &mut [f64]| {
+                    m.solve_multi(flat, nrhs)
+                        .map_err(|e| SimError::Solve(e.to_string()))
+                };
+                if self.lag.factored_now {
+                    self.lag.factored_now = false;
+                    direct(m, &mut self.flat)?;
+                    return Ok(SolveStats::default());
+                }
+                let opts = PcgOptions {
+                    tolerance: self.pcg.tolerance,
+                    max_iterations: LAG_GIVE_UP_ITERATIONS,
+                };
+                self.lag.age += 1;
+                match m.pcg_with_factor(&self.flat, &mut x, nrhs, &opts) {
+                    Ok(info) => {
+                        // Renew when this step cost more than the average step of the cycle
+                        // so far (the factor spread over it): the cycle's average cost is
+                        // then at its minimum.
+                        self.lag.spent += info.iterations;
+                        let average = (lag_factor_cost(self.sel.len()) + self.lag.spent as f64)
+                            / self.lag.age as f64;
+                        if info.iterations as f64 > average || self.lag.age >= LAG_MAX_AGE {
+                            self.lag.refresh = true;
+                        }
+                        self.flat = x;
+                        Ok(SolveStats {
+                            iterations: info.iterations,
+                            residual: info.residual,
+                        })
+                    }
+                    Err(_) => {
+                        // The old factor no longer serves (or CG broke down): factorise
+                        // this matrix and solve directly.
+                        m.factor().map_err(|e| SimError::Solve(e.to_string()))?;
+                        self.lag = Lag::default();
+                        direct(m, &mut self.flat)?;
+                        Ok(SolveStats {
+                            iterations: LAG_GIVE_UP_ITERATIONS,
+                            residual: 0.0,
+                        })
+                    }
+                }
+            }
             SolverMethod::Pcg => {
                 let mut stats = SolveStats::default();
-                let mut x = Vec::with_capacity(nd);
-                let mut all = Vec::with_capacity(nd * nrhs);
-                for (c, guess) in guesses.iter().enumerate().take(nrhs) {
-                    let mut gx = Vec::new();
-                    // Guesses flattened with the same layout as the right-hand sides.
-                    for g in guess.iter() {
-                        let v = S::to3(g.v);
-                        let w = S::ang_to3(g.w);
-                        for &s in &self.sel {
-                            gx.push(if s < 3 { v[s] } else { w[s - 3] });
-                        }
-                    }
-                    x.clear();
-                    x.extend_from_slice(&gx);
+                for c in 0..nrhs {
+                    let cols = c * nd..(c + 1) * nd;
                     let info = m
-                        .pcg(&self.flat[c * nd..(c + 1) * nd], &mut x, &self.pcg)
+                        .pcg(&self.flat[cols.clone()], &mut x[cols], &self.pcg)
                         .map_err(|e| SimError::Solve(e.to_string()))?;
                     stats.iterations += info.iterations;
                     stats.residual = stats.residual.max(info.residual);
-                    all.extend_from_slice(&x);
                 }
-                self.flat = all;
+                self.flat = x;
                 Ok(stats)
             }
         }
@@ -235,6 +329,7 @@ impl<S: Space> ResistanceSolver<S> for SparseSolver<S> {
         match self.method {
             SolverMethod::Cholesky => "sparse-cholesky",
             SolverMethod::Pcg => "sparse-pcg",
+            SolverMethod::Lagged => "sparse-lagged-cholesky",
         }
     }
 
@@ -287,10 +382,24 @@ impl<S: Space> ResistanceSolver<S> for SparseSolver<S> {
             }
             m.add_pair_block(p.i, p.j, &self.block).map_err(err)?;
         }
-        if self.method == SolverMethod::Cholesky {
-            m.factor().map_err(err)?;
+        match self.method {
+            SolverMethod::Cholesky => {
+                m.factor().map_err(err)?;
+            }
+            SolverMethod::Lagged if self.lag.refresh || !m.has_factor() => {
+                m.factor().map_err(err)?;
+                self.lag = Lag {
+                    factored_now: true,
+                    ..Lag::default()
+                };
+            }
+            _ => {}
         }
         Ok(())
+    }
+
+    fn restart(&mut self) {
+        self.lag.refresh = true;
     }
 
     fn apply(&self, q: &[Gen<S>], out: &mut [Gen<S>]) {

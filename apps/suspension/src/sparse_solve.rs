@@ -854,6 +854,136 @@ impl SparseResistance {
         }
     }
 
+    /// Whether a Cholesky factor is held: of the current values, or of earlier ones when the
+    /// values changed since (see [`SparseResistance::pcg_with_factor`]).
+    pub fn has_factor(&self) -> bool {
+        matches!(&self.cache, Some(c) if c.valid)
+    }
+
+    /// Conjugate gradients for `nrhs` right-hand sides at once (columns of `b`, of length
+    /// n·d each; `x` holds the guesses on entry, the solutions on return), preconditioned by
+    /// the held Cholesky factor, which may be that of an earlier matrix: the factor of a
+    /// nearby matrix leaves the preconditioned operator close to the identity, so a few
+    /// iterations replace a factorisation. The columns advance in lockstep so that one
+    /// multi-column triangular solve preconditions them all. Stops when
+    /// `|b − R x| ≤ tolerance · |b|` for every column; the iterations reported are those of
+    /// the slowest column.
+    pub fn pcg_with_factor(
+        &mut self,
+        b: &[f64],
+        x: &mut [f64],
+        nrhs: usize,
+        opts: &PcgOptions,
+    ) -> Result<SolveInfo, SolveError> {
+        let nd = self.dofs();
+        for (what, len) in [("b", b.len()), ("x", x.len())] {
+            if len != nd * nrhs {
+                return Err(SolveError::Size {
+                    what,
+                    got: len,
+                    expected: nd * nrhs,
+                });
+            }
+        }
+        if !self.has_factor() || nrhs > 2 {
+            return Err(SolveError::NotFactored);
+        }
+        let dot = |u: &[f64], v: &[f64]| -> f64 { u.iter().zip(v).map(|(a, b)| a * b).sum() };
+        let col = |k: usize| k * nd..(k + 1) * nd;
+        let bb: Vec<f64> = (0..nrhs).map(|k| dot(&b[col(k)], &b[col(k)])).collect();
+        let mut target = vec![0.0; nrhs];
+        for k in 0..nrhs {
+            if !bb[k].is_finite() {
+                return Err(SolveError::NonFinite { particle: 0 });
+            }
+            target[k] = opts.tolerance * opts.tolerance * bb[k];
+            // A zero right-hand side has the zero solution; a non-finite guess is dropped.
+            if bb[k] == 0.0 || !x[col(k)].iter().all(|v| v.is_finite()) {
+                x[col(k)].iter_mut().for_each(|v| *v = 0.0);
+            }
+        }
+        let relative = |rr: f64, k: usize| {
+            if bb[k] > 0.0 {
+                (rr / bb[k]).sqrt()
+            } else {
+                0.0
+            }
+        };
+        let mut r = vec![0.0; nd * nrhs];
+        let mut ap = vec![0.0; nd];
+        for k in 0..nrhs {
+            self.apply(&x[col(k)], &mut ap)?;
+            for (i, ri) in r[col(k)].iter_mut().enumerate() {
+                *ri = b[k * nd + i] - ap[i];
+            }
+        }
+        let mut rr: Vec<f64> = (0..nrhs).map(|k| dot(&r[col(k)], &r[col(k)])).collect();
+        let mut z = r.clone();
+        self.precondition(&mut z, nrhs);
+        let mut p = z.clone();
+        let mut rz: Vec<f64> = (0..nrhs).map(|k| dot(&r[col(k)], &z[col(k)])).collect();
+        let mut it = 0;
+        loop {
+            let active: Vec<usize> = (0..nrhs).filter(|&k| rr[k] > target[k]).collect();
+            if active.is_empty() {
+                break;
+            }
+            if it >= opts.max_iterations {
+                let worst = active
+                    .iter()
+                    .map(|&k| relative(rr[k], k))
+                    .fold(0.0, f64::max);
+                return Err(SolveError::NoConvergence {
+                    iterations: it,
+                    residual: worst,
+                });
+            }
+            it += 1;
+            for &k in &active {
+                self.apply(&p[col(k)], &mut ap)?;
+                let pap = dot(&p[col(k)], &ap);
+                if pap.is_nan() || pap <= 0.0 {
+                    return Err(SolveError::NotPositiveDefinite {
+                        dof: 0,
+                        particle: 0,
+                    });
+                }
+                let alpha = rz[k] / pap;
+                let o = k * nd;
+                for i in 0..nd {
+                    x[o + i] += alpha * p[o + i];
+                    r[o + i] -= alpha * ap[i];
+                }
+                rr[k] = dot(&r[col(k)], &r[col(k)]);
+            }
+            z.copy_from_slice(&r);
+            self.precondition(&mut z, nrhs);
+            for &k in &active {
+                let rz_new = dot(&r[col(k)], &z[col(k)]);
+                let beta = rz_new / rz[k];
+                rz[k] = rz_new;
+                let o = k * nd;
+                for i in 0..nd {
+                    p[o + i] = z[o + i] + beta * p[o + i];
+                }
+            }
+        }
+        let residual = (0..nrhs).map(|k| relative(rr[k], k)).fold(0.0, f64::max);
+        Ok(SolveInfo {
+            iterations: it,
+            residual,
+        })
+    }
+
+    /// `z ← L⁻ᵀ L⁻¹ z` with the held factor, for `nrhs ≤ 2` columns.
+    fn precondition(&mut self, z: &mut [f64], nrhs: usize) {
+        let nd = self.dofs();
+        let cache = self.cache.as_mut().expect("checked by has_factor");
+        let llt = LltRef::new(&cache.symbolic, &cache.l_values);
+        let m = MatMut::from_column_major_slice_mut(z, nd, nrhs);
+        llt.solve_in_place_with_conj(Conj::No, m, Par::Seq, MemStack::new(&mut cache.mem));
+    }
+
     /// The inverses of the diagonal blocks (row-major), the block-Jacobi preconditioner.
     fn inverse_diagonal(&self) -> Result<Vec<f64>, SolveError> {
         let d = self.d;

@@ -47,7 +47,11 @@ const LEVELS: [Fidelity; 2] = [Fidelity::Normal, Fidelity::Full];
 #[test]
 fn the_solve_balances_forces_to_1e_10_relative() {
     for fidelity in LEVELS {
-        for solver in [SolverMethod::Cholesky, SolverMethod::Pcg] {
+        for solver in [
+            SolverMethod::Cholesky,
+            SolverMethod::Lagged,
+            SolverMethod::Pcg,
+        ] {
             let c = Config {
                 solver,
                 ..cfg(2, 60, 0.78, 10.0, fidelity)
@@ -357,29 +361,35 @@ fn frames_list_the_lubricating_gaps_within_xi_max() {
 
 #[test]
 fn resume_after_a_kill_is_bit_identical_at_full() {
-    let c = Config {
-        strain: 0.04,
-        frame_every: 0.005,
-        frames_per_chunk: 2,
-        ..cfg(2, 40, 0.78, 10.0, Fidelity::Full)
-    };
-    let full = tmp("resume-full");
-    let summary = suspension::run(&c, &full, false).unwrap();
-    let d = tmp("resume-killed");
-    let opts = RunOptions {
-        progress: false,
-        stop_after_steps: Some(summary.steps / 2 + 3),
-    };
-    let s = suspension::run_with(&c, &d, &opts).unwrap();
-    assert!(!s.finished);
-    let resumed = suspension::resume(&d, false).unwrap();
-    assert!(resumed.finished);
-    assert_eq!(resumed.steps, summary.steps);
-    assert_eq!(
-        fs::read(full.join(RHEOLOGY_FILE)).unwrap(),
-        fs::read(d.join(RHEOLOGY_FILE)).unwrap()
-    );
-    assert_eq!(frames(&full), frames(&d));
-    fs::remove_dir_all(&d).unwrap();
-    fs::remove_dir_all(&full).unwrap();
+    // The lagged solver carries a factor from step to step that no checkpoint stores: it
+    // must drop it at every checkpoint for the resumed run to match.
+    for solver in [SolverMethod::Cholesky, SolverMethod::Lagged] {
+        let c = Config {
+            strain: 0.04,
+            frame_every: 0.005,
+            frames_per_chunk: 2,
+            solver,
+            ..cfg(2, 40, 0.78, 10.0, Fidelity::Full)
+        };
+        let full = tmp(&format!("resume-full-{}", solver.as_str()));
+        let summary = suspension::run(&c, &full, false).unwrap();
+        let d = tmp(&format!("resume-killed-{}", solver.as_str()));
+        let opts = RunOptions {
+            progress: false,
+            stop_after_steps: Some(summary.steps / 2 + 3),
+        };
+        let s = suspension::run_with(&c, &d, &opts).unwrap();
+        assert!(!s.finished);
+        let resumed = suspension::resume(&d, false).unwrap();
+        assert!(resumed.finished);
+        assert_eq!(resumed.steps, summary.steps);
+        assert_eq!(
+            fs::read(full.join(RHEOLOGY_FILE)).unwrap(),
+            fs::read(d.join(RHEOLOGY_FILE)).unwrap(),
+            "{solver:?}"
+        );
+        assert_eq!(frames(&full), frames(&d));
+        fs::remove_dir_all(&d).unwrap();
+        fs::remove_dir_all(&full).unwrap();
+    }
 }

@@ -632,6 +632,85 @@ fn cholesky_solve_balances_forces_to_1e_10() {
 }
 
 #[test]
+fn an_earlier_factor_preconditions_cg_on_a_changed_matrix() {
+    for (dim, n, seed) in [(2, 30, 5), (3, 27, 6)] {
+        let c = random_config(n, dim, seed, LubricationLevel::Full);
+        let mut m = assemble(&c, dim);
+        let nd = m.dofs();
+        let mut x = vec![0.0; 2 * nd];
+        let opts = PcgOptions {
+            tolerance: 1e-12,
+            max_iterations: 200,
+        };
+        assert!(
+            matches!(
+                m.pcg_with_factor(&vec![1.0; 2 * nd], &mut x, 2, &opts),
+                Err(SolveError::NotFactored)
+            ),
+            "no factor yet"
+        );
+        m.factor().unwrap();
+        // A later step: the gaps moved, so every lubrication value changed, and one pair
+        // left the lubrication range (a pattern the factor has never seen a change of).
+        let mut rng = ChaCha8Rng::seed_from_u64(seed + 100);
+        let mut later = Config {
+            radii: c.radii.clone(),
+            pairs: c.pairs[1..].to_vec(),
+        };
+        for (_, _, p) in later.pairs.iter_mut() {
+            // A positive multiple of a pair's resistance is a valid (PSD) resistance.
+            let f = rng.gen_range(0.7..1.4);
+            for c in [&mut p.xa, &mut p.ya, &mut p.yb, &mut p.yc] {
+                c.iter_mut().for_each(|v| *v *= f);
+            }
+        }
+        let mut m2 = assemble(&later, dim);
+        // The later values go into the matrix that holds the old factor.
+        m.clear();
+        m.add_drag(&later.radii).unwrap();
+        for (i, j, p) in &later.pairs {
+            m.add_pair(*i, *j, p).unwrap();
+        }
+        assert!(m.has_factor(), "the old factor is kept while values change");
+        let b: Vec<f64> = (0..2 * nd).map(|_| rng.gen_range(-1.0..1.0)).collect();
+        // A zero column has the zero solution whatever the guess.
+        let mut b0 = b.clone();
+        b0[nd..].iter_mut().for_each(|v| *v = 0.0);
+        x.iter_mut().for_each(|v| *v = 0.3);
+        let info = m.pcg_with_factor(&b0, &mut x, 2, &opts).unwrap();
+        assert!(x[nd..].iter().all(|&v| v == 0.0));
+        assert!(info.residual < 1e-12, "{info:?}");
+        x.iter_mut().for_each(|v| *v = 0.0);
+        let info = m.pcg_with_factor(&b, &mut x, 2, &opts).unwrap();
+        assert!(info.residual < 1e-12, "{info:?}");
+        assert!(
+            info.iterations > 1,
+            "the matrix changed: the old factor is not exact"
+        );
+        for k in 0..2 {
+            let col = k * nd..(k + 1) * nd;
+            assert!(relative_residual(&m, &x[col.clone()], &b[col.clone()]) < 1e-11);
+            // Against a direct solve of the new matrix.
+            let mut direct = b[col.clone()].to_vec();
+            m2.factor().unwrap();
+            m2.solve(&mut direct).unwrap();
+            let xmax = direct.iter().map(|v| v.abs()).fold(0.0, f64::max);
+            let err = direct
+                .iter()
+                .zip(&x[col])
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            assert!(err < 1e-9 * xmax, "{dim}D column {k}: {err:e}");
+        }
+        // With the factor of the very matrix, CG is exact in one iteration.
+        m.factor().unwrap();
+        x.iter_mut().for_each(|v| *v = 0.0);
+        let info = m.pcg_with_factor(&b, &mut x, 2, &opts).unwrap();
+        assert!(info.iterations <= 2, "{info:?}");
+    }
+}
+
+#[test]
 fn symbolic_analysis_is_reused_while_the_pattern_is_unchanged() {
     let c = random_config(20, 2, 8, LubricationLevel::Full);
     let mut m = assemble(&c, 2);
