@@ -55,6 +55,10 @@ pub fn box_side<S: Space>(radii: &[f64], phi: f64) -> f64 {
 /// Steepest-descent step (stable for up to ~7 neighbours).
 const STEP: f64 = 0.14;
 
+/// Verlet skin of the relaxation's pair list: the list holds the pairs within contact range
+/// plus this, and is rebuilt only once some particle has moved half of it.
+const SKIN: f64 = 0.4;
+
 /// Overlap relaxation by steepest descent on `E = ½ Σ δ²`; returns the final largest overlap.
 fn relax(
     bx: &PeriodicBox,
@@ -68,8 +72,17 @@ fn relax(
     let dim = bx.dim();
     let mut worst = f64::INFINITY;
     let mut step = vec![[0.0f64; 3]; pos.len()];
+    // Path length of each particle since the list was built (an upper bound on its
+    // displacement, which wrapping into the box would hide).
+    let mut travelled = vec![0.0f64; pos.len()];
+    let mut pairs = Vec::new();
+    let mut stale = true;
     for _ in 0..max_iter {
-        let pairs = cell_list_pairs(bx, pos, 2.0 * amax * scale);
+        if stale {
+            pairs = cell_list_pairs(bx, pos, 2.0 * amax * scale + SKIN);
+            travelled.iter_mut().for_each(|t| *t = 0.0);
+            stale = false;
+        }
         worst = 0.0;
         for s in step.iter_mut() {
             *s = [0.0; 3];
@@ -93,12 +106,14 @@ fn relax(
         if worst <= target {
             break;
         }
-        for (p, s) in pos.iter_mut().zip(&step) {
+        for ((p, s), t) in pos.iter_mut().zip(&step).zip(travelled.iter_mut()) {
             let moved = [
                 p[0] + STEP * s[0],
                 p[1] + STEP * s[1],
                 if dim == 3 { p[2] + STEP * s[2] } else { 0.0 },
             ];
+            *t += STEP * (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
+            stale |= *t > 0.5 * SKIN;
             *p = bx.wrap(moved).0;
         }
     }
