@@ -1,10 +1,12 @@
 //! Steps per second at the drag level (2D N = 2000, 3D N = 500), one `full`-level step
-//! (pairs + assembly + factorisation + both solves + stress; 2D N = 500 and 2000, 3D N = 500),
-//! and the neighbour search alone. Run: `cargo bench -p suspension --bench simulation`.
+//! (pairs + assembly + factorisation + both solves + stress; 2D N = 500, 2000, 8000 and 3D
+//! N = 500, 2000, with the `cholesky` and `lagged` solvers), and the neighbour search alone.
+//! Run: `cargo bench -p suspension --bench simulation` (the N = 8000 set-up takes minutes).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use suspension::geometry::cell_list_pairs;
 use suspension::space::Space;
+use suspension::sparse_hydro::SolverMethod;
 use suspension::{Config, Dim2, Dim3, Fidelity, Simulation};
 
 fn config(dim: usize, n: usize, phi: f64) -> Config {
@@ -41,46 +43,47 @@ fn bench_steps(c: &mut Criterion) {
     let mut g = c.benchmark_group("drag step");
     g.sample_size(20);
     let mut s2 = warmed::<Dim2>(&config(2, 2000, 0.78), 1500);
-    g.bench_function("2D N=2000 phi=0.78 stress=10", |b| {
-        b.iter(|| {
-            s2.compute().unwrap();
-            let dt = s2.choose_dt();
-            s2.advance(dt, None);
-        })
-    });
+    g.bench_function("2D N=2000 phi=0.78 stress=10", |b| b.iter(|| step(&mut s2)));
     let mut s3 = warmed::<Dim3>(&config(3, 500, 0.56), 1500);
-    g.bench_function("3D N=500 phi=0.56 stress=10", |b| {
-        b.iter(|| {
-            s3.compute().unwrap();
-            let dt = s3.choose_dt();
-            s3.advance(dt, None);
-        })
-    });
+    g.bench_function("3D N=500 phi=0.56 stress=10", |b| b.iter(|| step(&mut s3)));
     g.finish();
 }
 
 fn bench_full_steps(c: &mut Criterion) {
     let mut g = c.benchmark_group("full step");
-    g.sample_size(20);
-    for n in [500, 2000] {
-        let mut s = warmed::<Dim2>(&full(2, n, 0.78), 500);
-        g.bench_function(format!("2D N={n} phi=0.78 stress=10"), |b| {
-            b.iter(|| {
-                s.compute().unwrap();
-                let dt = s.choose_dt();
-                s.advance(dt, None);
-            })
-        });
+    g.sample_size(10);
+    let sizes = [
+        (2, 500, 0.78),
+        (2, 2000, 0.78),
+        (2, 8000, 0.78),
+        (3, 500, 0.56),
+        (3, 2000, 0.56),
+    ];
+    for (dim, n, phi) in sizes {
+        for solver in [SolverMethod::Cholesky, SolverMethod::Lagged] {
+            let c = Config {
+                solver,
+                ..full(dim, n, phi)
+            };
+            let name = format!("{dim}D N={n} phi={phi} stress=10 {}", solver.as_str());
+            // Enough steps for the network to form, fewer for the big systems.
+            let warm = if n > 2000 { 150 } else { 300 };
+            if dim == 2 {
+                let mut s = warmed::<Dim2>(&c, warm);
+                g.bench_function(name, |b| b.iter(|| step(&mut s)));
+            } else {
+                let mut s = warmed::<Dim3>(&c, warm);
+                g.bench_function(name, |b| b.iter(|| step(&mut s)));
+            }
+        }
     }
-    let mut s3 = warmed::<Dim3>(&full(3, 500, 0.56), 300);
-    g.bench_function("3D N=500 phi=0.56 stress=10", |b| {
-        b.iter(|| {
-            s3.compute().unwrap();
-            let dt = s3.choose_dt();
-            s3.advance(dt, None);
-        })
-    });
     g.finish();
+}
+
+fn step<S: Space>(s: &mut Simulation<S>) {
+    s.compute().unwrap();
+    let dt = s.choose_dt();
+    s.advance(dt, None);
 }
 
 fn bench_neighbours(c: &mut Criterion) {

@@ -39,6 +39,10 @@ enum Command {
         /// Output folder (state points under OUT/runs are kept and resumed).
         #[arg(long)]
         out: PathBuf,
+        /// State points run at the same time (one core each is best: set
+        /// RAYON_NUM_THREADS=1 when JOBS equals the cores).
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
     },
     /// Continue a killed run from its last checkpoint.
     Resume {
@@ -226,8 +230,15 @@ fn resume_dir(dir: &Path, quiet: bool) -> Result<RunSummary> {
     suspension::resume(dir, !quiet).with_context(|| format!("resuming {}", dir.display()))
 }
 
-fn validate(quick: bool, strain: Option<f64>, fidelity: Option<String>, out: &Path) -> Result<()> {
+fn validate(
+    quick: bool,
+    strain: Option<f64>,
+    fidelity: Option<String>,
+    jobs: usize,
+    out: &Path,
+) -> Result<()> {
     use suspension::validate::{validate, Plan};
+    anyhow::ensure!(jobs >= 1, "--jobs must be at least 1");
     let mut plan = if quick { Plan::quick() } else { Plan::full() };
     if let Some(s) = strain {
         anyhow::ensure!(
@@ -250,7 +261,7 @@ fn validate(quick: bool, strain: Option<f64>, fidelity: Option<String>, out: &Pa
         .collect();
     let total = plan.points.len();
     let mut done = 0;
-    let (_, checks) = validate(&plan, out, &command.join(" "), &mut |r| {
+    let (_, checks) = validate(&plan, out, &command.join(" "), jobs, &mut |r| {
         done += 1;
         println!(
             "[{done}/{total}] {}D N={} phi={} stress={}: eta_r = {:.3}, frictional {:.1}%, \
@@ -290,7 +301,8 @@ fn main() -> Result<()> {
             strain,
             fidelity,
             out,
-        } => return validate(quick, strain, fidelity, &out),
+            jobs,
+        } => return validate(quick, strain, fidelity, jobs, &out),
         Command::Run(a) => {
             let c = build_config(&a)?;
             suspension::run(&c, &a.out, !a.quiet)

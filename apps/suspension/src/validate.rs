@@ -21,7 +21,8 @@ use crate::run::{resume, run, run_status, RunStatus, RunSummary};
 use plotters::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::Once;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Mutex, Once};
 
 /// One state point of the grid.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -551,23 +552,64 @@ pub fn plot(results: &[PointResult], path: &Path) -> Result<(), SimError> {
     write_atomic(path, &bytes)
 }
 
-/// Runs the plan into `out` (points in order; finished ones are kept), then writes the CSV,
-/// the Markdown report and the plot. `log` is told about every finished point.
+/// Runs the plan into `out` (finished points are kept), `jobs` points at a time, then writes
+/// the CSV, the Markdown report and the plot; partial reports are written after every point,
+/// so an interrupted session still leaves a table. `log` is told about every finished point.
+/// On an error no new point starts; the first error is returned once the running ones end.
 pub fn validate(
     plan: &Plan,
     out: &Path,
     command: &str,
-    log: &mut dyn FnMut(&PointResult),
+    jobs: usize,
+    log: &mut (dyn FnMut(&PointResult) + Send),
 ) -> Result<(Vec<PointResult>, Vec<Check>), SimError> {
     std::fs::create_dir_all(out).map_err(|e| SimError::io(out, e))?;
-    let mut results = Vec::with_capacity(plan.points.len());
-    for p in &plan.points {
-        let r = run_point(plan, out, p)?;
-        log(&r);
-        results.push(r);
-        // Partial reports after every point: an interrupted session still leaves a table.
-        write_reports(plan, out, command, &results)?;
+    struct Shared<'a> {
+        results: Vec<Option<PointResult>>,
+        failed: Option<SimError>,
+        log: &'a mut (dyn FnMut(&PointResult) + Send),
     }
+    let n = plan.points.len();
+    let next = AtomicUsize::new(0);
+    let shared = Mutex::new(Shared {
+        results: vec![None; n],
+        failed: None,
+        log,
+    });
+    let lock = || shared.lock().unwrap_or_else(|e| e.into_inner());
+    std::thread::scope(|scope| {
+        for _ in 0..jobs.clamp(1, n.max(1)) {
+            scope.spawn(|| loop {
+                if lock().failed.is_some() {
+                    break;
+                }
+                let k = next.fetch_add(1, Ordering::SeqCst);
+                if k >= n {
+                    break;
+                }
+                let r = run_point(plan, out, &plan.points[k]);
+                let mut g = lock();
+                match r {
+                    Ok(r) => {
+                        (g.log)(&r);
+                        g.results[k] = Some(r);
+                        let done: Vec<PointResult> = g.results.iter().flatten().cloned().collect();
+                        if let Err(e) = write_reports(plan, out, command, &done) {
+                            g.failed.get_or_insert(e);
+                        }
+                    }
+                    Err(e) => {
+                        g.failed.get_or_insert(e);
+                    }
+                }
+            });
+        }
+    });
+    let g = shared.into_inner().unwrap_or_else(|e| e.into_inner());
+    if let Some(e) = g.failed {
+        return Err(e);
+    }
+    let results: Vec<PointResult> = g.results.into_iter().flatten().collect();
     let c = write_reports(plan, out, command, &results)?;
     Ok((results, c))
 }

@@ -1,0 +1,61 @@
+//! `suspension validate` as a library call: points run in parallel land in plan order, the
+//! reports list every point, and a second call re-summarises the finished points without
+//! running them again.
+
+use std::fs;
+use suspension::validate::{point_dir, validate, Plan, Point};
+use suspension::Fidelity;
+
+fn tiny_plan() -> Plan {
+    let points = [0.5, 5.0, 1.0]
+        .into_iter()
+        .map(|stress| Point {
+            dim: 2,
+            particles: 30,
+            phi: 0.7,
+            stress,
+        })
+        .collect();
+    Plan {
+        quick: true,
+        points,
+        strain: 0.05,
+        transient: 0.01,
+        fidelity: Fidelity::Drag,
+    }
+}
+
+#[test]
+fn parallel_points_land_in_plan_order_and_a_rerun_only_resummarises() {
+    let out = std::env::temp_dir().join(format!("suspension-validate-{}", std::process::id()));
+    let _ = fs::remove_dir_all(&out);
+    let plan = tiny_plan();
+    let mut seen = Vec::new();
+    let (results, checks) = validate(&plan, &out, "test", 2, &mut |r| seen.push(r.point)).unwrap();
+    assert_eq!(seen.len(), 3);
+    let order: Vec<Point> = results.iter().map(|r| r.point).collect();
+    assert_eq!(
+        order, plan.points,
+        "results follow the plan, not the finishing order"
+    );
+    assert!(results.iter().all(|r| r.summary.finished));
+    assert!(!checks.is_empty());
+    let csv = fs::read_to_string(out.join("validate.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 3, "{csv}");
+    for (line, stress) in csv.lines().skip(1).zip(["0.5", "5", "1"]) {
+        assert_eq!(line.split(',').nth(3), Some(stress), "{line}");
+    }
+    assert!(out.join("validate.md").exists() && out.join("flow_curve.png").exists());
+
+    // A finished point is not run again: no step is taken, no wall time added.
+    assert!(point_dir(&out, &plan.points[1])
+        .join(suspension::output::RUN_TOML)
+        .exists());
+    let (again, _) = validate(&plan, &out, "test", 1, &mut |_| {}).unwrap();
+    for (a, b) in results.iter().zip(&again) {
+        assert_eq!(a.summary.viscosity, b.summary.viscosity);
+        assert_eq!(a.summary.steps, b.summary.steps);
+        assert_eq!(a.wall_seconds, b.wall_seconds, "{:?}", a.point);
+    }
+    fs::remove_dir_all(&out).unwrap();
+}
