@@ -190,6 +190,124 @@ struct CholeskyCache {
     valid: bool,
 }
 
+impl CholeskyCache {
+    /// `z ← L⁻ᵀ L⁻¹ z` for `nrhs ≤ 2` columns of length `nd`.
+    fn precondition(&mut self, z: &mut [f64], nd: usize, nrhs: usize) {
+        let llt = LltRef::new(&self.symbolic, &self.l_values);
+        let m = MatMut::from_column_major_slice_mut(z, nd, nrhs);
+        llt.solve_in_place_with_conj(Conj::No, m, Par::Seq, MemStack::new(&mut self.mem));
+    }
+}
+
+/// Preconditioned conjugate gradients for `nrhs` right-hand sides (columns of length `nd` in
+/// `b`; guesses in `x` on entry, solutions on return). The columns advance in lockstep so that
+/// one multi-column `precondition` call serves them all. Stops when `|b − A x| ≤ tolerance ·
+/// |b|` for every column; the iterations reported are those of the slowest column.
+fn block_cg(
+    nd: usize,
+    nrhs: usize,
+    b: &[f64],
+    x: &mut [f64],
+    opts: &PcgOptions,
+    apply: impl Fn(&[f64], &mut [f64]) -> Result<(), SolveError>,
+    mut precondition: impl FnMut(&mut [f64]),
+) -> Result<SolveInfo, SolveError> {
+    for (what, len) in [("b", b.len()), ("x", x.len())] {
+        if len != nd * nrhs {
+            return Err(SolveError::Size {
+                what,
+                got: len,
+                expected: nd * nrhs,
+            });
+        }
+    }
+    let dot = |u: &[f64], v: &[f64]| -> f64 { u.iter().zip(v).map(|(a, b)| a * b).sum() };
+    let col = |k: usize| k * nd..(k + 1) * nd;
+    let bb: Vec<f64> = (0..nrhs).map(|k| dot(&b[col(k)], &b[col(k)])).collect();
+    let mut target = vec![0.0; nrhs];
+    for k in 0..nrhs {
+        if !bb[k].is_finite() {
+            return Err(SolveError::NonFinite { particle: 0 });
+        }
+        target[k] = opts.tolerance * opts.tolerance * bb[k];
+        // A zero right-hand side has the zero solution; a non-finite guess is dropped.
+        if bb[k] == 0.0 || !x[col(k)].iter().all(|v| v.is_finite()) {
+            x[col(k)].iter_mut().for_each(|v| *v = 0.0);
+        }
+    }
+    let relative = |rr: f64, k: usize| {
+        if bb[k] > 0.0 {
+            (rr / bb[k]).sqrt()
+        } else {
+            0.0
+        }
+    };
+    let mut r = vec![0.0; nd * nrhs];
+    let mut ap = vec![0.0; nd];
+    for k in 0..nrhs {
+        apply(&x[col(k)], &mut ap)?;
+        for (i, ri) in r[col(k)].iter_mut().enumerate() {
+            *ri = b[k * nd + i] - ap[i];
+        }
+    }
+    let mut rr: Vec<f64> = (0..nrhs).map(|k| dot(&r[col(k)], &r[col(k)])).collect();
+    let mut z = r.clone();
+    precondition(&mut z);
+    let mut p = z.clone();
+    let mut rz: Vec<f64> = (0..nrhs).map(|k| dot(&r[col(k)], &z[col(k)])).collect();
+    let mut it = 0;
+    loop {
+        let active: Vec<usize> = (0..nrhs).filter(|&k| rr[k] > target[k]).collect();
+        if active.is_empty() {
+            break;
+        }
+        if it >= opts.max_iterations {
+            let worst = active
+                .iter()
+                .map(|&k| relative(rr[k], k))
+                .fold(0.0, f64::max);
+            return Err(SolveError::NoConvergence {
+                iterations: it,
+                residual: worst,
+            });
+        }
+        it += 1;
+        for &k in &active {
+            apply(&p[col(k)], &mut ap)?;
+            let pap = dot(&p[col(k)], &ap);
+            if pap.is_nan() || pap <= 0.0 {
+                return Err(SolveError::NotPositiveDefinite {
+                    dof: 0,
+                    particle: 0,
+                });
+            }
+            let alpha = rz[k] / pap;
+            let o = k * nd;
+            for i in 0..nd {
+                x[o + i] += alpha * p[o + i];
+                r[o + i] -= alpha * ap[i];
+            }
+            rr[k] = dot(&r[col(k)], &r[col(k)]);
+        }
+        z.copy_from_slice(&r);
+        precondition(&mut z);
+        for &k in &active {
+            let rz_new = dot(&r[col(k)], &z[col(k)]);
+            let beta = rz_new / rz[k];
+            rz[k] = rz_new;
+            let o = k * nd;
+            for i in 0..nd {
+                p[o + i] = z[o + i] + beta * p[o + i];
+            }
+        }
+    }
+    let residual = (0..nrhs).map(|k| relative(rr[k], k)).fold(0.0, f64::max);
+    Ok(SolveInfo {
+        iterations: it,
+        residual,
+    })
+}
+
 /// The block-sparse symmetric resistance matrix of `n` particles with `d` dofs each.
 pub struct SparseResistance {
     n: usize,
@@ -860,14 +978,11 @@ impl SparseResistance {
         matches!(&self.cache, Some(c) if c.valid)
     }
 
-    /// Conjugate gradients for `nrhs` right-hand sides at once (columns of `b`, of length
+    /// Conjugate gradients for `nrhs ≤ 2` right-hand sides at once (columns of `b`, of length
     /// n·d each; `x` holds the guesses on entry, the solutions on return), preconditioned by
     /// the held Cholesky factor, which may be that of an earlier matrix: the factor of a
     /// nearby matrix leaves the preconditioned operator close to the identity, so a few
-    /// iterations replace a factorisation. The columns advance in lockstep so that one
-    /// multi-column triangular solve preconditions them all. Stops when
-    /// `|b − R x| ≤ tolerance · |b|` for every column; the iterations reported are those of
-    /// the slowest column.
+    /// iterations replace a factorisation. See [`block_cg`] for the stopping rule.
     pub fn pcg_with_factor(
         &mut self,
         b: &[f64],
@@ -875,113 +990,23 @@ impl SparseResistance {
         nrhs: usize,
         opts: &PcgOptions,
     ) -> Result<SolveInfo, SolveError> {
-        let nd = self.dofs();
-        for (what, len) in [("b", b.len()), ("x", x.len())] {
-            if len != nd * nrhs {
-                return Err(SolveError::Size {
-                    what,
-                    got: len,
-                    expected: nd * nrhs,
-                });
-            }
-        }
         if !self.has_factor() || nrhs > 2 {
             return Err(SolveError::NotFactored);
         }
-        let dot = |u: &[f64], v: &[f64]| -> f64 { u.iter().zip(v).map(|(a, b)| a * b).sum() };
-        let col = |k: usize| k * nd..(k + 1) * nd;
-        let bb: Vec<f64> = (0..nrhs).map(|k| dot(&b[col(k)], &b[col(k)])).collect();
-        let mut target = vec![0.0; nrhs];
-        for k in 0..nrhs {
-            if !bb[k].is_finite() {
-                return Err(SolveError::NonFinite { particle: 0 });
-            }
-            target[k] = opts.tolerance * opts.tolerance * bb[k];
-            // A zero right-hand side has the zero solution; a non-finite guess is dropped.
-            if bb[k] == 0.0 || !x[col(k)].iter().all(|v| v.is_finite()) {
-                x[col(k)].iter_mut().for_each(|v| *v = 0.0);
-            }
-        }
-        let relative = |rr: f64, k: usize| {
-            if bb[k] > 0.0 {
-                (rr / bb[k]).sqrt()
-            } else {
-                0.0
-            }
-        };
-        let mut r = vec![0.0; nd * nrhs];
-        let mut ap = vec![0.0; nd];
-        for k in 0..nrhs {
-            self.apply(&x[col(k)], &mut ap)?;
-            for (i, ri) in r[col(k)].iter_mut().enumerate() {
-                *ri = b[k * nd + i] - ap[i];
-            }
-        }
-        let mut rr: Vec<f64> = (0..nrhs).map(|k| dot(&r[col(k)], &r[col(k)])).collect();
-        let mut z = r.clone();
-        self.precondition(&mut z, nrhs);
-        let mut p = z.clone();
-        let mut rz: Vec<f64> = (0..nrhs).map(|k| dot(&r[col(k)], &z[col(k)])).collect();
-        let mut it = 0;
-        loop {
-            let active: Vec<usize> = (0..nrhs).filter(|&k| rr[k] > target[k]).collect();
-            if active.is_empty() {
-                break;
-            }
-            if it >= opts.max_iterations {
-                let worst = active
-                    .iter()
-                    .map(|&k| relative(rr[k], k))
-                    .fold(0.0, f64::max);
-                return Err(SolveError::NoConvergence {
-                    iterations: it,
-                    residual: worst,
-                });
-            }
-            it += 1;
-            for &k in &active {
-                self.apply(&p[col(k)], &mut ap)?;
-                let pap = dot(&p[col(k)], &ap);
-                if pap.is_nan() || pap <= 0.0 {
-                    return Err(SolveError::NotPositiveDefinite {
-                        dof: 0,
-                        particle: 0,
-                    });
-                }
-                let alpha = rz[k] / pap;
-                let o = k * nd;
-                for i in 0..nd {
-                    x[o + i] += alpha * p[o + i];
-                    r[o + i] -= alpha * ap[i];
-                }
-                rr[k] = dot(&r[col(k)], &r[col(k)]);
-            }
-            z.copy_from_slice(&r);
-            self.precondition(&mut z, nrhs);
-            for &k in &active {
-                let rz_new = dot(&r[col(k)], &z[col(k)]);
-                let beta = rz_new / rz[k];
-                rz[k] = rz_new;
-                let o = k * nd;
-                for i in 0..nd {
-                    p[o + i] = z[o + i] + beta * p[o + i];
-                }
-            }
-        }
-        let residual = (0..nrhs).map(|k| relative(rr[k], k)).fold(0.0, f64::max);
-        Ok(SolveInfo {
-            iterations: it,
-            residual,
-        })
-    }
-
-    /// `z ← L⁻ᵀ L⁻¹ z` with the held factor, for `nrhs ≤ 2` columns.
-    fn precondition(&mut self, z: &mut [f64], nrhs: usize) {
+        // The factor is moved out for the duration, so that the operator can be borrowed.
+        let mut cache = self.cache.take().expect("checked by has_factor");
         let nd = self.dofs();
-        let cache = self.cache.as_mut().expect("checked by has_factor");
-        let llt = LltRef::new(&cache.symbolic, &cache.l_values);
-        let m = MatMut::from_column_major_slice_mut(z, nd, nrhs);
-        llt.solve_in_place_with_conj(Conj::No, m, Par::Seq, MemStack::new(&mut cache.mem));
+        let info = block_cg(
+            nd,
+            nrhs,
+            b,
+            x,
+            opts,
+            |v, y| self.apply(v, y),
+            |z| cache.precondition(z, nd, nrhs),
+        );
+        self.cache = Some(cache);
+        info
     }
 
     /// The inverses of the diagonal blocks (row-major), the block-Jacobi preconditioner.
@@ -1012,84 +1037,18 @@ impl SparseResistance {
         x: &mut [f64],
         opts: &PcgOptions,
     ) -> Result<SolveInfo, SolveError> {
-        let nd = self.dofs();
-        for (what, len) in [("b", b.len()), ("x", x.len())] {
-            if len != nd {
-                return Err(SolveError::Size {
-                    what,
-                    got: len,
-                    expected: nd,
-                });
-            }
-        }
-        let dot = |u: &[f64], v: &[f64]| -> f64 { u.iter().zip(v).map(|(a, b)| a * b).sum() };
-        let bb = dot(b, b);
-        if !bb.is_finite() {
-            return Err(SolveError::NonFinite { particle: 0 });
-        }
-        if bb == 0.0 {
-            x.iter_mut().for_each(|v| *v = 0.0);
-            return Ok(SolveInfo::default());
-        }
-        if !x.iter().all(|v| v.is_finite()) {
-            x.iter_mut().for_each(|v| *v = 0.0);
-        }
         let inv = self.inverse_diagonal()?;
         let d = self.d;
         let dd = d * d;
-        let precondition = |r: &[f64], z: &mut [f64]| {
-            for i in 0..self.n {
-                for k in 0..d {
-                    z[i * d + k] = (0..d).map(|c| inv[i * dd + k * d + c] * r[i * d + c]).sum();
+        let mut r = [0.0; 6];
+        let jacobi = |z: &mut [f64]| {
+            for (i, zi) in z.chunks_exact_mut(d).enumerate() {
+                r[..d].copy_from_slice(zi);
+                for (k, v) in zi.iter_mut().enumerate() {
+                    *v = (0..d).map(|c| inv[i * dd + k * d + c] * r[c]).sum();
                 }
             }
         };
-        let mut r = vec![0.0; nd];
-        let mut ap = vec![0.0; nd];
-        self.apply(x, &mut ap)?;
-        for k in 0..nd {
-            r[k] = b[k] - ap[k];
-        }
-        let mut z = vec![0.0; nd];
-        precondition(&r, &mut z);
-        let mut p = z.clone();
-        let mut rz = dot(&r, &z);
-        let tol2 = opts.tolerance * opts.tolerance * bb;
-        let mut rr = dot(&r, &r);
-        let mut it = 0;
-        while rr > tol2 {
-            if it >= opts.max_iterations {
-                return Err(SolveError::NoConvergence {
-                    iterations: it,
-                    residual: (rr / bb).sqrt(),
-                });
-            }
-            it += 1;
-            self.apply(&p, &mut ap)?;
-            let pap = dot(&p, &ap);
-            if pap.is_nan() || pap <= 0.0 {
-                return Err(SolveError::NotPositiveDefinite {
-                    dof: 0,
-                    particle: 0,
-                });
-            }
-            let alpha = rz / pap;
-            for k in 0..nd {
-                x[k] += alpha * p[k];
-                r[k] -= alpha * ap[k];
-            }
-            rr = dot(&r, &r);
-            precondition(&r, &mut z);
-            let rz_new = dot(&r, &z);
-            let beta = rz_new / rz;
-            rz = rz_new;
-            for k in 0..nd {
-                p[k] = z[k] + beta * p[k];
-            }
-        }
-        Ok(SolveInfo {
-            iterations: it,
-            residual: (rr / bb).sqrt(),
-        })
+        block_cg(self.dofs(), 1, b, x, opts, |v, y| self.apply(v, y), jacobi)
     }
 }
