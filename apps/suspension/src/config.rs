@@ -98,7 +98,8 @@ pub struct Config {
     pub fidelity: Fidelity,
     /// Pairs with reduced gap `ξ = 2h/(a_i+a_j)` below this lubricate (`normal`/`full`).
     pub xi_max: f64,
-    /// Linear solver of the `normal`/`full` levels: `cholesky` (sparse, one factorisation per
+    /// Linear solver of the `normal`/`full` levels: `auto` (default: `pcg` for 3D systems of
+    /// more than 1000 particles, `cholesky` otherwise), `cholesky` (sparse, one factorisation per
     /// step), `lagged` (a factor reused as conjugate-gradient preconditioner while it pays)
     /// or `pcg` (block-Jacobi conjugate gradients). The drag level always uses its
     /// diagonal-preconditioned CG.
@@ -150,7 +151,7 @@ impl Default for Config {
             seed: 1,
             fidelity: Fidelity::Full,
             xi_max: 0.5,
-            solver: SolverMethod::Cholesky,
+            solver: SolverMethod::Auto,
             format: FrameFormat::Columnar,
             mu: 1.0,
             friction_bound: FrictionBound::FnMinusF0,

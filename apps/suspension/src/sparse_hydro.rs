@@ -24,6 +24,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SolverMethod {
+    /// The measured fastest for the system: `pcg` in 3D above [`AUTO_PCG_ABOVE_3D`]
+    /// particles (where the 3D factor's fill outgrows CG's iterations), `cholesky` otherwise.
+    Auto,
     /// Sparse Cholesky (faer, AMD ordering, symbolic reuse): one factorisation per step.
     Cholesky,
     /// Block-Jacobi preconditioned conjugate gradients (relative tolerance 10⁻¹²),
@@ -59,19 +62,35 @@ impl SolverMethod {
     /// Name as written in configs.
     pub fn as_str(&self) -> &'static str {
         match self {
+            SolverMethod::Auto => "auto",
             SolverMethod::Cholesky => "cholesky",
             SolverMethod::Pcg => "pcg",
             SolverMethod::Lagged => "lagged",
         }
     }
 
+    /// The method `Auto` stands for in `dim` dimensions with `particles` particles (any other
+    /// method stands for itself).
+    pub fn resolve(self, dim: usize, particles: usize) -> SolverMethod {
+        match self {
+            SolverMethod::Auto if dim == 3 && particles > AUTO_PCG_ABOVE_3D => SolverMethod::Pcg,
+            SolverMethod::Auto => SolverMethod::Cholesky,
+            m => m,
+        }
+    }
+
     /// Parses a config name.
     pub fn parse(name: &str) -> Option<Self> {
-        [Self::Cholesky, Self::Pcg, Self::Lagged]
+        [Self::Auto, Self::Cholesky, Self::Pcg, Self::Lagged]
             .into_iter()
             .find(|m| m.as_str() == name)
     }
 }
+
+/// Above this many particles a 3D system is solved by `pcg` under `auto`: measured 3D
+/// φ = 0.56, σ̃ = 10, one core: Cholesky 33 ms vs CG 80 ms per step at N = 500, 669 vs 333 ms
+/// at N = 2000 (Cholesky grows as ≈ N^2.2, CG as ≈ N).
+pub const AUTO_PCG_ABOVE_3D: usize = 1000;
 
 /// Where the lagged method stands with its factor.
 #[derive(Clone, Copy, Debug, Default)]
@@ -145,6 +164,9 @@ impl<S: Space> SparseSolver<S> {
     /// A solver with the given method; `rotations` says whether the particles' rotations
     /// are unknowns of the solve.
     pub fn new(method: SolverMethod, rotations: bool) -> Self {
+        // `Auto` needs the system size; callers resolve it (an unresolved one means a small
+        // system: Cholesky).
+        let method = method.resolve(S::DIM, 0);
         let sel: Vec<usize> = match (S::DIM, rotations) {
             (2, true) => vec![0, 1, 5],
             (2, false) => vec![0, 1],
@@ -254,7 +276,7 @@ impl<S: Space> SparseSolver<S> {
             .ok_or_else(|| SimError::Solve("solve before prepare".into()))?;
         let nd = m.dofs();
         match self.method {
-            SolverMethod::Cholesky => {
+            SolverMethod::Cholesky | SolverMethod::Auto => {
                 m.solve_multi(&mut self.flat, nrhs)
                     .map_err(|e| SimError::Solve(e.to_string()))?;
                 Ok(SolveStats {
@@ -327,7 +349,7 @@ impl<S: Space> SparseSolver<S> {
 impl<S: Space> ResistanceSolver<S> for SparseSolver<S> {
     fn name(&self) -> &'static str {
         match self.method {
-            SolverMethod::Cholesky => "sparse-cholesky",
+            SolverMethod::Cholesky | SolverMethod::Auto => "sparse-cholesky",
             SolverMethod::Pcg => "sparse-pcg",
             SolverMethod::Lagged => "sparse-lagged-cholesky",
         }
@@ -383,7 +405,7 @@ impl<S: Space> ResistanceSolver<S> for SparseSolver<S> {
             m.add_pair_block(p.i, p.j, &self.block).map_err(err)?;
         }
         match self.method {
-            SolverMethod::Cholesky => {
+            SolverMethod::Cholesky | SolverMethod::Auto => {
                 m.factor().map_err(err)?;
             }
             SolverMethod::Lagged if self.lag.refresh || !m.has_factor() => {
