@@ -99,7 +99,7 @@ pub fn save(fig: &impl Figure, stem: &Path) -> Result<[PathBuf; 2], PlotError> {
         fig.draw(&root)?;
         root.present().or_plot()?;
     }
-    std::fs::write(&svg_path, svg).map_err(|source| PlotError::Io {
+    crate::network::write_atomic(&svg_path, svg.as_bytes()).map_err(|source| PlotError::Io {
         path: svg_path.clone(),
         source,
     })?;

@@ -1485,7 +1485,7 @@ fn fig9_boundary(points: &[PointData], out: &Path) -> Result<Vec<FigureEntry>, S
             format!("fig9_boundary_{d}d_phi{phi}")
         };
         boundary_figure(rs, out, &stem)?;
-        std::fs::write(out.join(format!("{stem}.csv")), table_csv(rs))
+        crate::network::write_atomic(&out.join(format!("{stem}.csv")), table_csv(rs).as_bytes())
             .map_err(|e| e.to_string())?;
         entries.push(entry(
             "9",
@@ -1601,7 +1601,7 @@ fn write_markdown(
         }
     }
     let path = rep.dir.join("report.md");
-    std::fs::write(&path, s).map_err(|e| ReportError::Io {
+    crate::network::write_atomic(&path, s.as_bytes()).map_err(|e| ReportError::Io {
         path,
         message: e.to_string(),
     })

@@ -20,6 +20,7 @@
 //! The sweep folder must be on storage that every node sees (the tasks read the manifest and
 //! write the points there), and the `study` binary must be at the same path on every node.
 
+use crate::network::write_atomic;
 use crate::sweep::{PointStatus, StatePoint, Sweep, SweepError, SweepSettings, DONE, FAILED};
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
@@ -672,9 +673,10 @@ pub fn sweep_on_slurm(
     std::fs::create_dir_all(&submit_dir).map_err(io(&submit_dir))?;
     let script = batch_script(exe, &sweep_dir, &submit_dir, plan.points.len(), opts);
     let script_path = submit_dir.join(SCRIPT);
-    std::fs::write(&script_path, &script).map_err(io(&script_path))?;
+    write_atomic(&script_path, script.as_bytes()).map_err(io(&script_path))?;
     let tasks_path = submit_dir.join(TASKS);
-    std::fs::write(&tasks_path, tasks_file(&sweep, &plan.points)).map_err(io(&tasks_path))?;
+    write_atomic(&tasks_path, tasks_file(&sweep, &plan.points).as_bytes())
+        .map_err(io(&tasks_path))?;
 
     let mut args: Vec<String> = vec!["--parsable".into()];
     if opts.wait {

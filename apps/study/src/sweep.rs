@@ -343,8 +343,13 @@ impl Sweep {
         }
         std::fs::create_dir_all(&dir).map_err(io(&dir))?;
         let pj = dir.join("point.json");
-        std::fs::write(&pj, serde_json::to_string_pretty(point).unwrap_or_default())
-            .map_err(io(&pj))?;
+        crate::network::write_atomic(
+            &pj,
+            serde_json::to_string_pretty(point)
+                .unwrap_or_default()
+                .as_bytes(),
+        )
+        .map_err(io(&pj))?;
         let _ = std::fs::remove_file(dir.join(FAILED));
         let result = self.run_point_inner(point, &dir, sim, progress);
         if let Err(e) = &result {
