@@ -123,6 +123,10 @@ pub struct Config {
     pub relaxation_time: f64,
     /// Whether the contact dashpot has its tangential part (coefficient `Y^A` at contact).
     pub tangential_dashpot: bool,
+    /// Solve for the rotations even where nothing can turn a particle (μ = 0 at `normal`),
+    /// which the simulator otherwise leaves out: the results are the same, only slower. For
+    /// measuring what leaving them out saves.
+    pub solve_all_dofs: bool,
     /// Lubrication regularisation δ (reduced gap), also sets the contact dashpot values.
     pub delta: f64,
     /// Largest non-affine displacement per step (a units).
@@ -160,6 +164,7 @@ impl Default for Config {
             kt_ratio: 0.5,
             relaxation_time: 1e-3,
             tangential_dashpot: true,
+            solve_all_dofs: false,
             delta: 1e-3,
             disp_max: 1e-3,
             dt_stability: 0.5,

@@ -62,7 +62,8 @@ pub struct LubricationSetup {
     pub xi_max: f64,
     /// Regularisation δ.
     pub delta: f64,
-    /// Whether rotations are unknowns of the solve (not when μ = 0 at `normal`).
+    /// Whether rotations are unknowns of the solve (not when μ = 0 at `normal`, unless
+    /// `solve_all_dofs`).
     pub rotations: bool,
 }
 
@@ -75,8 +76,9 @@ impl LubricationSetup {
             Fidelity::Full => LubricationLevel::Full,
         };
         // Rotations matter when something exerts a torque: friction, or the shear modes.
-        let rotations = level.tangential() || config.mu > 0.0;
-        let dashpot_level = if config.tangential_dashpot && rotations {
+        let needed = level.tangential() || config.mu > 0.0;
+        let rotations = needed || config.solve_all_dofs;
+        let dashpot_level = if config.tangential_dashpot && needed {
             LubricationLevel::Full
         } else {
             LubricationLevel::Normal

@@ -284,6 +284,27 @@ fn rotations_are_left_out_without_friction_or_shear_modes() {
         assert!(s.balance_residual_relative() < 1e-10);
         assert!((s.state.stress[(0, 1)] - 10.0).abs() < 1e-9 * 10.0);
     });
+    // Kept in on request, they change nothing but the cost: the same rheology to round-off.
+    let all = Config {
+        solve_all_dofs: true,
+        ..c.clone()
+    };
+    let mut reduced = Simulation::<Dim2>::new(&c).unwrap();
+    let mut kept = Simulation::<Dim2>::new(&all).unwrap();
+    assert!(kept.lubrication.unwrap().rotations);
+    let mut worst = 0.0f64;
+    for _ in 0..100 {
+        reduced.compute().unwrap();
+        kept.compute().unwrap();
+        assert!(kept.state.velocity.iter().all(|g| g.w.abs() < 1e-12));
+        assert_eq!(reduced.state.contacts.len(), kept.state.contacts.len());
+        worst = worst.max((reduced.state.rate - kept.state.rate).abs() / reduced.state.rate.abs());
+        // Advance both with the reduced run's step so that they stay comparable.
+        let dt = reduced.choose_dt();
+        reduced.advance(dt, None);
+        kept.advance(dt, None);
+    }
+    assert!(worst < 1e-9, "shear rates differ by {worst:e}");
     for (mu, fidelity) in [(1.0, Fidelity::Normal), (0.0, Fidelity::Full)] {
         let c = Config {
             mu,
