@@ -8,10 +8,12 @@
 //! nothing couples a rotation to anything else, so the rotations are left out of the matrix
 //! (their disturbance is exactly zero); the system shrinks from 3N to 2N (2D) or 6N to 3N (3D).
 //!
-//! Two linear solvers, chosen by [`SolverMethod`]: sparse Cholesky (the matrix is factorised
+//! Linear solvers, chosen by [`SolverMethod`]: sparse Cholesky (the matrix is factorised
 //! once per step and that factor serves both right-hand sides of the stress-control split;
-//! the symbolic analysis is reused while the set of coupled pairs is unchanged), or
-//! block-Jacobi preconditioned conjugate gradients warm-started from the previous step.
+//! the symbolic analysis is reused while the set of coupled pairs is unchanged);
+//! block-Jacobi preconditioned conjugate gradients warm-started from the previous step;
+//! conjugate gradients preconditioned by an earlier step's factor (`lagged`); and `auto`,
+//! the default, which takes CG for large 3D systems and Cholesky otherwise.
 
 use crate::error::SimError;
 use crate::hydro::{HydroProblem, ResistanceSolver, SolveStats, TensorPair};
