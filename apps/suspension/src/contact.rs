@@ -178,7 +178,9 @@ impl ContactLaw {
         let overlap = ai + aj - dist;
         let abar = 0.5 * (ai + aj);
         let fn_spring = self.kn * abar * overlap;
-        let frictional = fn_spring > CRITICAL_LOAD;
+        // Critical Load Model: friction acts above the critical load — and only if there is
+        // friction (μ = 0 leaves every contact frictionless, not "frictional with zero bound").
+        let frictional = self.mu > 0.0 && fn_spring > CRITICAL_LOAD;
         let mut stretch = S::zero();
         let mut sliding = false;
         if frictional {
@@ -279,6 +281,17 @@ mod tests {
         let c =
             law().evaluate::<Dim2>(0, 1, [0; 3], r, r.x, 1.0, 1.4, Some(Vector2::new(0.0, 0.3)));
         assert!(!c.frictional);
+        assert_eq!(c.ft_spring, Vector2::zeros());
+    }
+
+    #[test]
+    fn without_friction_no_contact_is_frictional() {
+        // Far above the critical load (f_n = 10), μ = 0: frictionless, not sliding.
+        let l = ContactLaw { mu: 0.0, ..law() };
+        let r = Vector2::new(1.9, 0.0);
+        let c = l.evaluate::<Dim2>(0, 1, [0; 3], r, 1.9, 1.0, 1.0, Some(Vector2::new(0.0, 0.3)));
+        assert!(c.fn_spring > CRITICAL_LOAD);
+        assert!(!c.frictional && !c.sliding);
         assert_eq!(c.ft_spring, Vector2::zeros());
     }
 
