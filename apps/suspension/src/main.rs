@@ -43,6 +43,9 @@ enum Command {
         /// RAYON_NUM_THREADS=1 when JOBS equals the cores).
         #[arg(long, default_value_t = 1)]
         jobs: usize,
+        /// Only write the reports from the points already finished (runs nothing).
+        #[arg(long)]
+        report_only: bool,
     },
     /// Continue a killed run from its last checkpoint.
     Resume {
@@ -236,9 +239,10 @@ fn validate(
     strain: Option<f64>,
     fidelity: Option<String>,
     jobs: usize,
+    report_only: bool,
     out: &Path,
 ) -> Result<()> {
-    use suspension::validate::{validate, Plan};
+    use suspension::validate::{report_finished, validate, Plan};
     anyhow::ensure!(jobs >= 1, "--jobs must be at least 1");
     let mut plan = if quick { Plan::quick() } else { Plan::full() };
     if let Some(s) = strain {
@@ -262,21 +266,29 @@ fn validate(
         .collect();
     let total = plan.points.len();
     let mut done = 0;
-    let (_, checks) = validate(&plan, out, &command.join(" "), jobs, &mut |r| {
-        done += 1;
-        println!(
-            "[{done}/{total}] {}D N={} phi={} stress={}: eta_r = {:.3}, frictional {:.1}%, \
+    let command = command.join(" ");
+    let (_, checks) = if report_only {
+        let (results, checks) = report_finished(&plan, out, &command)
+            .with_context(|| format!("reporting from {}", out.display()))?;
+        println!("{} of {total} points finished", results.len());
+        (results, checks)
+    } else {
+        validate(&plan, out, &command, jobs, &mut |r| {
+            done += 1;
+            println!(
+                "[{done}/{total}] {}D N={} phi={} stress={}: eta_r = {:.3}, frictional {:.1}%, \
              {:.0} s",
-            r.point.dim,
-            r.point.particles,
-            r.point.phi,
-            r.point.stress,
-            r.summary.viscosity,
-            100.0 * r.summary.frictional_fraction,
-            r.wall_seconds
-        );
-    })
-    .with_context(|| format!("validating into {}", out.display()))?;
+                r.point.dim,
+                r.point.particles,
+                r.point.phi,
+                r.point.stress,
+                r.summary.viscosity,
+                100.0 * r.summary.frictional_fraction,
+                r.wall_seconds
+            );
+        })
+        .with_context(|| format!("validating into {}", out.display()))?
+    };
     for c in &checks {
         println!(
             "  {}: {} (target {}){}",
@@ -303,7 +315,8 @@ fn main() -> Result<()> {
             fidelity,
             out,
             jobs,
-        } => return validate(quick, strain, fidelity, jobs, &out),
+            report_only,
+        } => return validate(quick, strain, fidelity, jobs, report_only, &out),
         Command::Run(a) => {
             let c = build_config(&a)?;
             suspension::run(&c, &a.out, !a.quiet)

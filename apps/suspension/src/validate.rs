@@ -271,15 +271,18 @@ pub fn checks(results: &[PointResult], quick: bool) -> Vec<Check> {
             if curve.len() < 2 {
                 continue;
             }
-            let (e_lo, e_hi) = (curve[0].0 / curve[0].1, {
-                let l = curve[curve.len() - 1];
-                l.0 / l.1
-            });
+            // Decided only on a whole flow curve (a partial grid reports what it has).
+            let whole = curve.len() == stresses.len();
+            let (first, last) = (curve[0], curve[curve.len() - 1]);
+            let (e_lo, e_hi) = (first.0 / first.1, last.0 / last.1);
             out.push(Check {
-                name: format!("{dim}D φ = {phi}: thickening η_r(σ̃ = {hi}) / η_r(σ̃ = {lo})"),
+                name: format!(
+                    "{dim}D φ = {phi}: thickening η_r(σ̃ = {}) / η_r(σ̃ = {})",
+                    last.0, first.0
+                ),
                 measured: format!("{:.2} ({e_hi:.1} / {e_lo:.1})", e_hi / e_lo),
                 target: "> 1.5".into(),
-                pass: decide(e_hi / e_lo > 1.5, curve.len() >= 3),
+                pass: decide(e_hi / e_lo > 1.5, whole && curve.len() >= 3),
             });
             // Smallest local slope d ln γ̇ / d ln σ̃ of the flow curve: 1 is Newtonian, 0 is
             // the vertical flow curve of DST, negative the S-shape.
@@ -298,7 +301,7 @@ pub fn checks(results: &[PointResult], quick: bool) -> Vec<Check> {
                 name: format!("{dim}D φ = {phi}: smallest d ln γ̇ / d ln σ̃"),
                 measured: format!("{slope:.3}"),
                 target: target.into(),
-                pass: decide(want, curve.len() >= 4 && phis.len() >= 2),
+                pass: decide(want, whole && curve.len() >= 4 && phis.len() >= 2),
             });
         }
         // Friction onset: ≈ 0 at the lowest stress, most contacts at σ̃ ≥ 10.
@@ -610,6 +613,23 @@ pub fn validate(
         return Err(e);
     }
     let results: Vec<PointResult> = g.results.into_iter().flatten().collect();
+    let c = write_reports(plan, out, command, &results)?;
+    Ok((results, c))
+}
+
+/// Writes the reports from the points of the plan that have finished, running nothing (a
+/// table while the grid is still running elsewhere, or from a copy of its folder).
+pub fn report_finished(
+    plan: &Plan,
+    out: &Path,
+    command: &str,
+) -> Result<(Vec<PointResult>, Vec<Check>), SimError> {
+    let mut results = Vec::new();
+    for p in &plan.points {
+        if run_status(&point_dir(out, p))? == RunStatus::Finished {
+            results.push(run_point(plan, out, p)?);
+        }
+    }
     let c = write_reports(plan, out, command, &results)?;
     Ok((results, c))
 }

@@ -59,3 +59,51 @@ fn parallel_points_land_in_plan_order_and_a_rerun_only_resummarises() {
     }
     fs::remove_dir_all(&out).unwrap();
 }
+
+#[test]
+fn a_partial_grid_reports_what_it_has_and_decides_nothing_on_a_cut_curve() {
+    let out = std::env::temp_dir().join(format!("suspension-validate-part-{}", std::process::id()));
+    let _ = fs::remove_dir_all(&out);
+    let mut plan = tiny_plan();
+    plan.quick = false;
+    plan.points = [0.68, 0.7]
+        .into_iter()
+        .flat_map(|phi| {
+            [0.5, 1.0, 2.0, 5.0].into_iter().map(move |stress| Point {
+                dim: 2,
+                particles: 30,
+                phi,
+                stress,
+            })
+        })
+        .collect();
+    // Everything but the last point (φ = 0.7 at σ̃ = 5) has run: φ = 0.7's curve has three
+    // stresses, enough to be decided were it whole.
+    let ran = Plan {
+        points: plan.points[..7].to_vec(),
+        ..plan.clone()
+    };
+    validate(&ran, &out, "test", 2, &mut |_| {}).unwrap();
+    let (results, checks) = suspension::validate::report_finished(&plan, &out, "test").unwrap();
+    assert_eq!(results.len(), 7, "the unrun point is not run by a report");
+    assert!(!point_dir(&out, &plan.points[7]).exists());
+    let cut = checks
+        .iter()
+        .find(|c| c.name.contains("φ = 0.7:") && c.name.contains("thickening"))
+        .expect("the cut curve still reports its thickening");
+    assert!(
+        cut.name.contains("σ̃ = 2)"),
+        "labelled by the stress it reached: {}",
+        cut.name
+    );
+    assert_eq!(cut.pass, None, "a cut flow curve decides nothing");
+    let whole = checks
+        .iter()
+        .find(|c| c.name.contains("φ = 0.68:") && c.name.contains("thickening"))
+        .unwrap();
+    assert!(
+        whole.pass.is_some(),
+        "the whole curve is decided: {whole:?}"
+    );
+    fs::remove_dir_all(&out).unwrap();
+}
