@@ -1,5 +1,5 @@
 //! Criterion benchmarks of the library. The README's table comes from
-//! `cargo run --release --example bench_table`, which measures persistence against the sort of
+//! `cargo bench --bench bench_table`, which measures persistence against the sort of
 //! the edge weights alone in one run; this bench gives the same workloads with criterion's
 //! statistics: `cargo bench -p graph-persistence`.
 

@@ -1,4 +1,5 @@
-//! Graphs for the benchmarks (shared by the criterion bench and the table example).
+//! Graphs for the benchmarks (shared by the criterion bench, the table and the profiling
+//! program).
 #![allow(dead_code)]
 
 use graph_persistence::{Edge, PeriodicBox, WeightedGraph};

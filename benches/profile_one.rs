@@ -1,19 +1,22 @@
 //! Runs one large persistence computation repeatedly, for profilers:
-//! `cargo run --release --example profile_one -- [edges] [reps] [open|periodic|triangles]`.
+//! `cargo bench --bench profile_one -- [edges] [reps] [open|periodic|triangles]`.
 
-#[path = "../benches/workloads.rs"]
 mod workloads;
 
 use graph_persistence::{persistence, Boundary, Options};
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
+    // Positional arguments only (`cargo bench` adds a `--bench` flag).
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with("--"))
+        .collect();
     let m: usize = args
-        .get(1)
+        .first()
         .and_then(|s| s.parse().ok())
         .unwrap_or(1_000_000);
-    let reps: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(10);
-    let mode = args.get(3).map(String::as_str).unwrap_or("open");
+    let reps: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(10);
+    let mode = args.get(2).map(String::as_str).unwrap_or("open");
     let (g, opts) = match mode {
         "periodic" => (
             workloads::triangulated_torus((m as f64 / 3.0).sqrt() as usize, 2),

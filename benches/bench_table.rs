@@ -1,9 +1,8 @@
 //! Prints the README's speed table: persistence time against the time to sort the edge
 //! weights alone, both measured in this one run (median of repeated runs).
 //!
-//! `cargo run --release --example bench_table`
+//! `cargo bench --bench bench_table`
 
-#[path = "../benches/workloads.rs"]
 mod workloads;
 
 use graph_persistence::{persistence, persistence_batch, Boundary, Options};
