@@ -434,7 +434,7 @@ fn drive<S: Space>(
     drop(rheo);
     pb.finish_and_clear();
     if config.format == crate::config::FrameFormat::Lfdem {
-        write_lfdem(&config, dir)?;
+        write_lfdem(dir)?;
     }
     summarize(
         &config,
@@ -449,7 +449,7 @@ fn drive<S: Space>(
 /// `format = "lfdem"`: the finished run's frames also as LF_DEM text files,
 /// `DIR/lfdem/par_run.dat` and `int_run.dat`, written into a temporary folder and renamed, so
 /// a folder under the final name is always complete.
-fn write_lfdem(_config: &Config, dir: &Path) -> Result<(), SimError> {
+fn write_lfdem(dir: &Path) -> Result<(), SimError> {
     let frames = frames_io::read_run(&dir.join(FRAMES_SUBDIR)).map_err(frames_err)?;
     let tmp = dir.join(format!("{LFDEM_SUBDIR}.tmp"));
     let done = dir.join(LFDEM_SUBDIR);
