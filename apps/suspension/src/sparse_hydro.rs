@@ -193,10 +193,8 @@ impl<S: Space> SparseSolver<S> {
                 tolerance: 1e-12,
                 max_iterations: 20_000,
             },
-            lag: Lag {
-                refresh: true,
-                ..Lag::default()
-            },
+            // No factor yet: the first prepare factorises.
+            lag: Lag::default(),
             _space: std::marker::PhantomData,
         }
     }
