@@ -7,8 +7,8 @@
 //! The frame → network conversion lives in the study, which is why this command is here and
 //! not in the simulator.
 //!
-//! Layout: `DIR/<stress>/<variant>/sim` (the run), `.../network` (its persistence),
-//! `.../wall_seconds` (wall time summed over the calls that ran it); `DIR/tradeoff.csv` and
+//! Layout: `DIR/<stress>/<variant>/sim` (the run; its checkpoint carries the wall time over
+//! all the calls that ran it), `.../network` (its persistence); `DIR/tradeoff.csv` and
 //! `DIR/tradeoff.md` are rewritten at the end. Re-running continues: a finished variant is not
 //! redone, a killed one is resumed, and a variant that fails is reported and the others go on.
 
@@ -28,6 +28,8 @@ pub struct Variant {
     pub disp_max: f64,
     /// Multiplier of the default `kn_per_stress`.
     pub kn_factor: f64,
+    /// Contact springs integrated implicitly (the step then limited by `disp_max` only).
+    pub implicit_springs: bool,
 }
 
 /// The scene the variants share.
@@ -54,8 +56,8 @@ pub struct Scene {
 /// The reference variant's name.
 pub const REFERENCE: &str = "full-d1e-3";
 
-/// The default variants: the reference, the cheaper fidelity levels, larger steps, and a
-/// softer and a stiffer contact.
+/// The default variants: the reference, the cheaper fidelity levels, larger steps, a
+/// softer and a stiffer contact, and implicit springs at two step bounds.
 pub fn default_variants() -> Vec<Variant> {
     use suspension::Fidelity::*;
     let v = |name: &str, fidelity, disp_max, kn_factor| Variant {
@@ -63,6 +65,11 @@ pub fn default_variants() -> Vec<Variant> {
         fidelity,
         disp_max,
         kn_factor,
+        implicit_springs: false,
+    };
+    let implicit = |name: &str, disp_max| Variant {
+        implicit_springs: true,
+        ..v(name, Full, disp_max, 1.0)
     };
     vec![
         v(REFERENCE, Full, 1e-3, 1.0),
@@ -72,6 +79,8 @@ pub fn default_variants() -> Vec<Variant> {
         v("full-d1e-2", Full, 1e-2, 1.0),
         v("full-d1e-3-kn0.5", Full, 1e-3, 0.5),
         v("full-d1e-3-kn2", Full, 1e-3, 2.0),
+        implicit("full-d1e-3-implicit", 1e-3),
+        implicit("full-d3e-3-implicit", 3e-3),
     ]
 }
 
@@ -120,6 +129,7 @@ pub fn variant_config(
         fidelity: v.fidelity,
         disp_max: v.disp_max,
         kn_per_stress: base.kn_per_stress * v.kn_factor,
+        implicit_springs: v.implicit_springs,
         transient: scene.transient,
         ..base
     };
@@ -135,11 +145,6 @@ fn stress_dir(out: &Path, stress: f64) -> PathBuf {
 fn run_variant(scene: &Scene, stress: f64, v: &Variant, dir: &Path) -> Result<Measured, String> {
     let config = variant_config(scene, stress, v)?;
     let sim = dir.join("sim");
-    let wall_file = dir.join("wall_seconds");
-    let wall_before: f64 = std::fs::read_to_string(&wall_file)
-        .ok()
-        .and_then(|t| t.trim().parse().ok())
-        .unwrap_or(0.0);
     let status = suspension::run_status(&sim).map_err(|e| e.to_string())?;
     let summary = match status {
         suspension::RunStatus::Absent => {
@@ -156,10 +161,7 @@ fn run_variant(scene: &Scene, stress: f64, v: &Variant, dir: &Path) -> Result<Me
             summary.strain
         ));
     }
-    // A finished run resumed again reports (almost) no wall time: the sum stays right.
-    let wall = wall_before + summary.wall_seconds;
-    crate::network::write_atomic(&wall_file, format!("{wall}\n").as_bytes())
-        .map_err(|e| format!("cannot write {}: {e}", wall_file.display()))?;
+    let wall = summary.wall_seconds;
     let averages = run_network(
         &sim,
         &dir.join("network"),
@@ -234,7 +236,7 @@ fn error_percent(value: f64, reference: f64) -> f64 {
 /// The CSV and Markdown tables of the rows.
 pub fn tables(scene: &Scene, rows: &[Row]) -> (String, String) {
     let mut csv = String::from(
-        "stress,variant,fidelity,disp_max,kn_factor,seconds_per_strain,steps_per_strain,\
+        "stress,variant,fidelity,disp_max,kn_factor,springs,seconds_per_strain,steps_per_strain,\
          eta_r,eta_r_error_percent,tau1_per_n,tau1_per_n_std,tau1_error_percent,mean_overlap,error\n",
     );
     let mut md = String::new();
@@ -246,8 +248,8 @@ pub fn tables(scene: &Scene, rows: &[Row]) -> (String, String) {
         scene.dim, scene.particles, scene.phi, scene.strain, scene.transient, scene.seed
     );
     md.push_str(
-        "| σ̃ | variant | fidelity | disp_max | k_n × | s/strain | steps/strain | η_r | η_r error | τ1/N | τ1/N error |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| σ̃ | variant | fidelity | disp_max | k_n × | springs | s/strain | steps/strain | η_r | η_r error | τ1/N | τ1/N error |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         let reference = rows
@@ -261,6 +263,12 @@ pub fn tables(scene: &Scene, rows: &[Row]) -> (String, String) {
             v.fidelity.as_str().to_string(),
             v.disp_max.to_string(),
             v.kn_factor.to_string(),
+            if v.implicit_springs {
+                "implicit"
+            } else {
+                "explicit"
+            }
+            .to_string(),
         ];
         let _ = write!(csv, "{},", key.join(","));
         let _ = write!(md, "| {} |", key.join(" | "));
@@ -346,6 +354,20 @@ mod tests {
         assert_eq!(coarse.disp_max, 1e-2);
         assert_eq!(coarse.seed, reference.seed);
         assert_eq!(reference.stress, Some(2.0));
+        assert!(!reference.implicit_springs && !stiff.implicit_springs);
+        let implicit = variant_config(
+            &s,
+            2.0,
+            vs.iter().find(|v| v.name == "full-d1e-3-implicit").unwrap(),
+        )
+        .unwrap();
+        assert_eq!(
+            suspension::Config {
+                implicit_springs: false,
+                ..implicit
+            },
+            reference
+        );
     }
 
     #[test]
@@ -407,22 +429,17 @@ mod tests {
             .unwrap();
         let m = drag.outcome.as_ref().expect("the drag level runs");
         assert!(m.seconds_per_strain > 0.0 && m.steps_per_strain > 0.0 && m.eta_r > 1.0);
-        let wall = dir
-            .path()
-            .join("stress-1")
-            .join("drag-d1e-3")
-            .join("wall_seconds");
-        let before = std::fs::read_to_string(&wall).unwrap();
-        run_tradeoff(&s, &vs, dir.path(), &mut |_| {}).unwrap();
-        let after: f64 = std::fs::read_to_string(&wall)
-            .unwrap()
-            .trim()
-            .parse()
+        // The rerun finds the run finished: same steps, the wall time recorded the first time.
+        let again = run_tradeoff(&s, &vs, dir.path(), &mut |_| {}).unwrap();
+        let m2 = again
+            .iter()
+            .find(|r| r.variant.name == "drag-d1e-3")
+            .and_then(|r| r.outcome.as_ref().ok())
             .unwrap();
-        let before: f64 = before.trim().parse().unwrap();
-        assert!(
-            after - before < 0.5 * before.max(0.01),
-            "rerun redid the run: {before} → {after}"
+        assert_eq!(m2.steps_per_strain, m.steps_per_strain);
+        assert_eq!(
+            m2.seconds_per_strain, m.seconds_per_strain,
+            "rerun redid the run"
         );
         assert!(dir.path().join("tradeoff.md").is_file());
     }

@@ -134,6 +134,12 @@ pub struct Config {
     /// Stability cap of the explicit spring integration: `dt ≤ dt_stability / λ`, with λ the
     /// largest contact relaxation rate `k ā / (dashpot + reduced drag)`.
     pub dt_stability: f64,
+    /// Contact springs integrated implicitly (linearised backward Euler): each spring acts in
+    /// the velocity solve as an extra dashpot `k ā Δt`, so its force is the one at the end of
+    /// the step and the stability bound `dt_stability` no longer limits the step (only
+    /// `disp_max` does). Default off: the explicit springs of the reference simulator.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub implicit_springs: bool,
     /// Verlet skin (a units).
     pub skin: f64,
     /// Frames per chunk file; a checkpoint is written at every chunk boundary.
@@ -168,6 +174,7 @@ impl Default for Config {
             delta: 1e-3,
             disp_max: 1e-3,
             dt_stability: 0.5,
+            implicit_springs: false,
             skin: 1.0,
             frames_per_chunk: 50,
             transient: 1.0,

@@ -68,6 +68,19 @@ impl ContactLaw {
         4.0 / 15.0 * ai * aj * (2.0 * ai * ai + ai * aj + 2.0 * aj * aj) / (ai + aj).powi(3) * l
     }
 
+    /// The dashpots that make a contact's springs implicit over a step `dt` (linearised
+    /// backward Euler: the spring force at the end of the step is the one at its start plus
+    /// `k ā dt` times the relative surface velocity): `(k_n ā dt, k_t ā dt)`, the tangential
+    /// one only for a sticking frictional contact (a sliding one is held at the Coulomb bound).
+    pub fn spring_dashpots<S: Space>(&self, c: &Contact<S>, dt: f64) -> (f64, f64) {
+        let tangential = if c.frictional && !c.sliding {
+            self.kt * c.abar * dt
+        } else {
+            0.0
+        };
+        (self.kn * c.abar * dt, tangential)
+    }
+
     /// The Coulomb limit on the tangential spring force for spring normal force `fn_spring`.
     pub fn coulomb_limit(&self, fn_spring: f64) -> f64 {
         match self.bound {

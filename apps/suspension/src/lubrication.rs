@@ -168,6 +168,24 @@ impl PairResistance {
         }
     }
 
+    /// Adds a dashpot on the pair's relative surface velocity
+    /// `v = (u_j − u_i) − (a_i ω_i + a_j ω_j) × n`: force `normal (n·v) n + tangential (I − nn) v`
+    /// on i, its opposite on j, torques `a n × f` on both (the resistance `g JᵀJ` of that
+    /// velocity map).
+    pub fn add_surface_dashpot(&mut self, ai: f64, aj: f64, normal: f64, tangential: f64) {
+        let t = tangential;
+        for (k, sign) in [1.0, -1.0, -1.0, 1.0].into_iter().enumerate() {
+            self.xa[k] += sign * normal;
+            self.ya[k] += sign * t;
+        }
+        let yb = [-t * ai, t * ai, -t * aj, t * aj];
+        let yc = [t * ai * ai, t * ai * aj, t * aj * ai, t * aj * aj];
+        for k in 0..4 {
+            self.yb[k] += yb[k];
+            self.yc[k] += yc[k];
+        }
+    }
+
     /// `A_αβ`: force on α (on the fluid) per velocity of β.
     pub fn a_block(&self, alpha: usize, beta: usize) -> Matrix3<f64> {
         let k = idx(alpha, beta);
@@ -594,6 +612,28 @@ mod tests {
         assert!((squeeze_factor(-0.3, 1e-3) - 1000.0).abs() < 1e-9);
         assert!((log_factor(0.0, 1e-3) - 1000f64.ln()).abs() < 1e-12);
         assert_eq!(log_factor(1.5, 1e-3), 0.0);
+    }
+
+    #[test]
+    fn a_surface_dashpot_resists_the_relative_surface_velocity() {
+        // Force on i (minus the force on the fluid) must be gn (n·v) n + gt (I − nn) v with
+        // v = (u_j − u_i) − (a_i ω_i + a_j ω_j) × n, on j its opposite, torques a n × f.
+        let n = Vector3::new(0.3, -0.5, 0.8).normalize();
+        let (ai, aj, gn, gt) = (1.0, 1.4, 7.0, 3.0);
+        let mut p = PairResistance::zero(n);
+        p.add_surface_dashpot(ai, aj, gn, gt);
+        let ui = Vector3::new(0.2, 1.1, -0.4);
+        let wi = Vector3::new(-0.7, 0.3, 0.5);
+        let uj = Vector3::new(-1.0, 0.6, 0.9);
+        let wj = Vector3::new(0.4, -0.8, 0.1);
+        let v = (uj - ui) - (wi * ai + wj * aj).cross(&n);
+        let vn = n.dot(&v);
+        let f = n * (gn * vn) + (v - n * vn) * gt;
+        let out = p.resist(&ui, &wi, &uj, &wj);
+        let expected = [-f, -(n.cross(&f) * ai), f, -(n.cross(&f) * aj)];
+        for (got, want) in out.iter().zip(&expected) {
+            assert!((got - want).norm() < 1e-12, "{got:?} vs {want:?}");
+        }
     }
 
     #[test]

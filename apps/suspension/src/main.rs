@@ -284,7 +284,7 @@ fn validate(
                 r.point.stress,
                 r.summary.viscosity,
                 100.0 * r.summary.frictional_fraction,
-                r.wall_seconds
+                r.summary.wall_seconds
             );
         })
         .with_context(|| format!("validating into {}", out.display()))?

@@ -1,13 +1,15 @@
 //! Run-directory files other than the frames: the rheology series (`rheology.csv`) and the
 //! checkpoint (`checkpoint.bin`), both replaced atomically where it matters.
 //!
-//! Checkpoint format (little endian, version 1): magic `SUSPCKPT`, `u32` version, `u32` dim,
+//! Checkpoint format (little endian, version 2): magic `SUSPCKPT`, `u32` version, `u32` dim,
 //! `u64` N, `u64` hash of `run.toml`, `u8` finished, `u64` step, `f64` time, `f64` strain,
 //! `u64` frames written, `u64` chunks written, `3 f64` box lengths, `N f64` radii, `N·3 f64`
 //! positions, `N·4 f64` orientations, `u64` M, then M × (`u32` i, `u32` j, `3 f64` stretch),
 //! then the previous step's velocity solutions (the solver's initial guesses) `q0` and `q1`
-//! as `N × (3 + 3) f64` each, and a trailing `u64` FNV-1a checksum of everything before it. Floats are stored as their
-//! bits, so a resumed run continues bit for bit.
+//! as `N × (3 + 3) f64` each, `f64` implicit-spring step, `f64` wall seconds of the step loop
+//! so far, and a trailing `u64` FNV-1a checksum of everything before it (version 1 lacks the
+//! two `f64`s before the checksum; it reads as an explicit run with no wall time recorded).
+//! Floats are stored as their bits, so a resumed run continues bit for bit.
 
 use crate::contact::ContactMemory;
 use crate::error::SimError;
@@ -199,7 +201,7 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 }
 
 const MAGIC: &[u8; 8] = b"SUSPCKPT";
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
 
 /// Everything needed to continue a run.
 #[derive(Clone, Debug, PartialEq)]
@@ -232,6 +234,10 @@ pub struct Checkpoint<S: Space> {
     pub q0: Vec<Gen<S>>,
     /// Last rate-proportional velocity solution.
     pub q1: Vec<Gen<S>>,
+    /// The step the next evaluation makes the springs implicit over (0: explicit).
+    pub spring_dt: f64,
+    /// Wall time of the step loop up to this checkpoint, over all sessions (seconds).
+    pub wall_seconds: f64,
 }
 
 struct Reader<'a> {
@@ -307,6 +313,8 @@ impl<S: Space> Checkpoint<S> {
                 }
             }
         }
+        f(&mut b, self.spring_dt);
+        f(&mut b, self.wall_seconds);
         let sum = fnv1a(&b);
         b.extend_from_slice(&sum.to_le_bytes());
         b
@@ -325,9 +333,9 @@ impl<S: Space> Checkpoint<S> {
         let mut r = Reader { bytes: body, at: 8 };
         let short = || "truncated".to_string();
         let version = r.u32().ok_or_else(short)?;
-        if version != VERSION {
+        if version != VERSION && version != 1 {
             return Err(format!(
-                "format version {version}, this program reads {VERSION}"
+                "format version {version}, this program reads 1 to {VERSION}"
             ));
         }
         let dim = r.u32().ok_or_else(short)? as usize;
@@ -404,6 +412,11 @@ impl<S: Space> Checkpoint<S> {
             }
         }
         let [q0, q1] = qs;
+        let (spring_dt, wall_seconds) = if version == 1 {
+            (0.0, 0.0)
+        } else {
+            (r.f64().ok_or_else(short)?, r.f64().ok_or_else(short)?)
+        };
         if r.at != body.len() {
             return Err(format!("{} unexpected trailing bytes", body.len() - r.at));
         }
@@ -422,6 +435,8 @@ impl<S: Space> Checkpoint<S> {
             memory,
             q0,
             q1,
+            spring_dt,
+            wall_seconds,
         })
     }
 
@@ -483,6 +498,8 @@ mod tests {
                 stretch: Vector3::new(1e-3, -2e-4, std::f64::consts::PI),
             }],
             q0: vec![Gen::zero(); 2],
+            spring_dt: 2.5e-4,
+            wall_seconds: 12.5,
             q1: vec![
                 Gen {
                     v: Vector3::new(0.1, 0.2, 0.3),
@@ -498,6 +515,28 @@ mod tests {
         let c = sample();
         let back = Checkpoint::<Dim3>::from_bytes(&c.to_bytes()).unwrap();
         assert_eq!(c, back);
+    }
+
+    #[test]
+    fn a_version_1_checkpoint_reads_as_explicit_with_no_wall_time() {
+        // Version 1 is version 2 without the two trailing floats.
+        let c = sample();
+        let v2 = c.to_bytes();
+        let mut v1 = v2[..v2.len() - 8 - 16].to_vec();
+        v1[8..12].copy_from_slice(&1u32.to_le_bytes());
+        let sum = fnv1a(&v1);
+        v1.extend_from_slice(&sum.to_le_bytes());
+        let back = Checkpoint::<Dim3>::from_bytes(&v1).unwrap();
+        assert_eq!((back.spring_dt, back.wall_seconds), (0.0, 0.0));
+        assert_eq!(back.positions, c.positions);
+        assert_eq!(back.q1, c.q1);
+        let mut v3 = v2.clone();
+        v3[8..12].copy_from_slice(&3u32.to_le_bytes());
+        let n = v3.len();
+        let sum = fnv1a(&v3[..n - 8]);
+        v3[n - 8..].copy_from_slice(&sum.to_le_bytes());
+        let e = Checkpoint::<Dim3>::from_bytes(&v3).unwrap_err();
+        assert!(e.contains("version 3"), "{e}");
     }
 
     #[test]

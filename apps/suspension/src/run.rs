@@ -43,7 +43,8 @@ pub struct RunSummary {
     pub steps: u64,
     /// Strain reached.
     pub strain: f64,
-    /// Wall time of this call.
+    /// Wall time of the step loop over all sessions up to now (a session killed between
+    /// checkpoints loses the time since its last one; checkpoints of format 1 recorded none).
     pub wall_seconds: f64,
     /// Mean shear rate over frames past the transient.
     pub mean_shear_rate: f64,
@@ -125,8 +126,8 @@ fn start_fresh(
     write_atomic(&dir.join(RHEOLOGY_FILE), RheologyRow::header().as_bytes())?;
     let _ = fs::remove_file(dir.join(CHECKPOINT_FILE));
     match config.dim {
-        2 => drive(Simulation::<Dim2>::new(config)?, dir, hash, 0, 0, opts),
-        _ => drive(Simulation::<Dim3>::new(config)?, dir, hash, 0, 0, opts),
+        2 => drive(Simulation::<Dim2>::new(config)?, dir, hash, 0, 0, 0.0, opts),
+        _ => drive(Simulation::<Dim3>::new(config)?, dir, hash, 0, 0, 0.0, opts),
     }
 }
 
@@ -218,7 +219,7 @@ fn resume_dim<S: Space>(
         .map_err(|e| SimError::Frames(e.to_string()))?;
     truncate_rheology(&dir.join(RHEOLOGY_FILE), ck.frames as usize)?;
     if ck.finished {
-        return summarize(config, dir, true, ck.step, ck.strain, 0.0);
+        return summarize(config, dir, true, ck.step, ck.strain, ck.wall_seconds);
     }
     let box0 = match S::DIM {
         2 => graph_persistence::PeriodicBox::new_2d(ck.box_lengths[0], ck.box_lengths[1])?,
@@ -240,7 +241,8 @@ fn resume_dim<S: Space>(
         ck.memory,
     )?;
     sim.set_guesses(ck.q0, ck.q1);
-    drive(sim, dir, hash, ck.frames, ck.chunks, opts)
+    sim.spring_dt = ck.spring_dt;
+    drive(sim, dir, hash, ck.frames, ck.chunks, ck.wall_seconds, opts)
 }
 
 /// Where the run in `dir` stands (reads `run.toml` and the checkpoint only).
@@ -275,6 +277,7 @@ fn checkpoint<S: Space>(
     frames: u64,
     chunks: u64,
     finished: bool,
+    wall_seconds: f64,
 ) -> Result<(), SimError> {
     Checkpoint::<S> {
         config_hash: hash,
@@ -291,6 +294,8 @@ fn checkpoint<S: Space>(
         memory: sim.memory.clone(),
         q0: sim.state.q0.clone(),
         q1: sim.state.q1.clone(),
+        spring_dt: sim.spring_dt,
+        wall_seconds,
     }
     .save(dir)
 }
@@ -337,16 +342,18 @@ fn progress_bar(opts: &RunOptions, config: &Config, strain: f64) -> ProgressBar 
 }
 
 /// The step loop: compute, emit frames/rows when due, write chunks and checkpoints at chunk
-/// boundaries, advance.
+/// boundaries, advance. `wall_before`: the step-loop wall time of earlier sessions.
 fn drive<S: Space>(
     mut sim: Simulation<S>,
     dir: &Path,
     hash: u64,
     mut frames: u64,
     mut chunks: u64,
+    wall_before: f64,
     opts: &RunOptions,
 ) -> Result<RunSummary, SimError> {
     let started = Instant::now();
+    let wall = || wall_before + started.elapsed().as_secs_f64();
     let config = sim.config.clone();
     let frames_dir = dir.join(FRAMES_SUBDIR);
     let rheo_path = dir.join(RHEOLOGY_FILE);
@@ -362,6 +369,8 @@ fn drive<S: Space>(
     let mut buffer: Vec<Frame> = Vec::with_capacity(chunk as usize);
     let pb = progress_bar(opts, &config, sim.strain);
     let mut last_viscosity = f64::NAN;
+    // The wall time the final checkpoint records, which the summary reports too.
+    let finished_wall;
     loop {
         sim.compute()?;
         let next = frames as f64 * every;
@@ -389,13 +398,15 @@ fn drive<S: Space>(
                 .sync_data()
                 .map_err(|e| SimError::io(&rheo_path, e))?;
             if at_end {
-                checkpoint(&sim, dir, hash, frames, chunks, true)?;
+                finished_wall = wall();
+                checkpoint(&sim, dir, hash, frames, chunks, true, finished_wall)?;
                 break;
             }
         }
         if at_end {
             rheo.flush().map_err(|e| SimError::io(&rheo_path, e))?;
-            checkpoint(&sim, dir, hash, frames, chunks, true)?;
+            finished_wall = wall();
+            checkpoint(&sim, dir, hash, frames, chunks, true, finished_wall)?;
             break;
         }
         let target = (frames as f64 * every).min(end);
@@ -404,7 +415,7 @@ fn drive<S: Space>(
         if boundary {
             // After the advance: the state is the start of the next step, and the solver's
             // guesses are this step's solutions, exactly as the uninterrupted run has them.
-            checkpoint(&sim, dir, hash, frames, chunks, false)?;
+            checkpoint(&sim, dir, hash, frames, chunks, false, wall())?;
             sim.restart_solver();
         }
         if sim.step.is_multiple_of(50) {
@@ -420,14 +431,7 @@ fn drive<S: Space>(
                 rheo.flush().map_err(|e| SimError::io(&rheo_path, e))?;
                 pb.finish_and_clear();
                 let strain = sim.strain;
-                return summarize(
-                    &config,
-                    dir,
-                    false,
-                    sim.step,
-                    strain,
-                    started.elapsed().as_secs_f64(),
-                );
+                return summarize(&config, dir, false, sim.step, strain, wall());
             }
         }
     }
@@ -436,14 +440,7 @@ fn drive<S: Space>(
     if config.format == crate::config::FrameFormat::Lfdem {
         write_lfdem(dir)?;
     }
-    summarize(
-        &config,
-        dir,
-        true,
-        sim.step,
-        sim.strain,
-        started.elapsed().as_secs_f64(),
-    )
+    summarize(&config, dir, true, sim.step, sim.strain, finished_wall)
 }
 
 /// `format = "lfdem"`: the finished run's frames also as LF_DEM text files,

@@ -150,6 +150,8 @@ pub struct StepState<S: Space> {
     /// Largest spring relaxation rate over contacts, `k ā / (dashpot + reduced drag)`: the
     /// explicit Euler step must stay below ~2 over it.
     pub relax_rate: f64,
+    /// The step over which the springs were made implicit in this evaluation (0: explicit).
+    pub spring_dt: f64,
 }
 
 impl<S: Space> StepState<S> {
@@ -167,6 +169,7 @@ impl<S: Space> StepState<S> {
             stress: Matrix3::zeros(),
             iterations: 0,
             relax_rate: 0.0,
+            spring_dt: 0.0,
         }
     }
 
@@ -227,6 +230,10 @@ pub struct Simulation<S: Space> {
     pub lubrication: Option<LubricationSetup>,
     /// Accumulated phase timings of `compute`.
     pub times: PhaseTimes,
+    /// With `implicit_springs`: the step the next [`Simulation::compute`] makes the springs
+    /// implicit over (the displacement-limited step of the last state; 0 before the first
+    /// step, which is explicit). The step then taken is at most this long.
+    pub spring_dt: f64,
     neighbors: NeighborList,
     solver: Box<dyn ResistanceSolver<S>>,
     pos3: Vec<[f64; 3]>,
@@ -240,6 +247,7 @@ pub fn tensor_pairs<S: Space>(
     l: &LubricationSetup,
     contacts: &mut [Contact<S>],
     gaps: &[GapPair<S>],
+    springs: &ImplicitSprings,
 ) -> Vec<TensorPair> {
     let v3 = |x: S::Vector| Vector3::from(S::to3(x));
     let vort = Vector3::from(S::ang_to3(S::vorticity_unit()));
@@ -248,7 +256,11 @@ pub fn tensor_pairs<S: Space>(
     let mut out = Vec::with_capacity(contacts.len() + gaps.len());
     for c in contacts.iter_mut() {
         let n = v3(c.n);
-        let dash = contact_dashpot(c.ai, c.aj, n, l.dashpot, l.delta, l.dashpot_level);
+        let mut dash = contact_dashpot(c.ai, c.aj, n, l.dashpot, l.delta, l.dashpot_level);
+        let (gn, gt) = springs.law.spring_dashpots(c, springs.dt);
+        if gn > 0.0 || gt > 0.0 {
+            dash.add_surface_dashpot(c.ai, c.aj, gn, gt);
+        }
         c.gamma_n = dash.xa[0];
         c.gamma_t = dash.ya[0];
         // The dashpot resists the total relative motion: per unit γ̇ the imposed flow moves
@@ -276,6 +288,14 @@ pub fn tensor_pairs<S: Space>(
         });
     }
     out
+}
+
+/// The contact law and the step over which its springs act implicitly (`dt = 0`: explicit).
+pub struct ImplicitSprings {
+    /// Contact law (stiffnesses).
+    pub law: ContactLaw,
+    /// Step length.
+    pub dt: f64,
 }
 
 /// Sum of `sym(a ⊗ b)` for 3-vectors.
@@ -391,6 +411,7 @@ impl<S: Space> Simulation<S> {
             },
             lubrication,
             times: PhaseTimes::default(),
+            spring_dt: 0.0,
             pos3: vec![[0.0; 3]; n],
             radii,
             config,
@@ -493,6 +514,14 @@ impl<S: Space> Simulation<S> {
                 )))
             })
             .collect();
+        let springs = ImplicitSprings {
+            law: self.law,
+            dt: if self.config.implicit_springs {
+                self.spring_dt
+            } else {
+                0.0
+            },
+        };
         let mut contacts: Vec<Contact<S>> = Vec::with_capacity(near.len());
         let mut gaps: Vec<GapPair<S>> = Vec::new();
         for p in near {
@@ -515,6 +544,11 @@ impl<S: Space> Simulation<S> {
         let mut sig1 = Matrix3::zeros();
         let tensor = match lub {
             None => {
+                for c in contacts.iter_mut() {
+                    let (gn, gt) = springs.law.spring_dashpots(c, springs.dt);
+                    c.gamma_n += gn;
+                    c.gamma_t += gt;
+                }
                 let pairs: Vec<PairResistance<S>> = contacts
                     .iter()
                     .filter(|c| c.gamma_n > 0.0 || c.gamma_t > 0.0)
@@ -552,7 +586,7 @@ impl<S: Space> Simulation<S> {
                 Vec::new()
             }
             Some(l) => {
-                let tensor = tensor_pairs(&l, &mut contacts, &gaps);
+                let tensor = tensor_pairs(&l, &mut contacts, &gaps, &springs);
                 let t1 = clock.elapsed().as_secs_f64();
                 self.solver.prepare(&HydroProblem {
                     radii: &self.radii,
@@ -620,6 +654,7 @@ impl<S: Space> Simulation<S> {
                 normal.max(tangential)
             })
             .fold(0.0, f64::max);
+        st.spring_dt = springs.dt;
         st.contacts = contacts;
         st.gaps = gaps;
         st.tensor = tensor;
@@ -640,19 +675,14 @@ impl<S: Space> Simulation<S> {
     }
 
     /// The time step for the state last computed: the largest non-affine displacement and the
-    /// strain per step at most `disp_max`, and within the spring stability bound.
+    /// strain per step at most `disp_max`, and within the spring stability bound — or, when
+    /// the springs were implicit over a step, at most that step.
     pub fn choose_dt(&self) -> f64 {
-        let d = self.config.disp_max;
-        let mut dt = f64::INFINITY;
-        if self.state.relax_rate > 0.0 {
-            dt = self.config.dt_stability / self.state.relax_rate;
-        }
-        let speed = self.state.max_speed();
-        if speed > 0.0 {
-            dt = dt.min(d / speed);
-        }
-        if self.state.rate != 0.0 {
-            dt = dt.min(d / self.state.rate.abs());
+        let mut dt = self.displacement_dt();
+        if self.state.spring_dt > 0.0 {
+            dt = dt.min(self.state.spring_dt);
+        } else if self.state.relax_rate > 0.0 {
+            dt = dt.min(self.config.dt_stability / self.state.relax_rate);
         }
         if !dt.is_finite() {
             // Nothing moves: no contacts, no flow. Take a step of unit time.
@@ -661,9 +691,28 @@ impl<S: Space> Simulation<S> {
         dt
     }
 
+    /// The longest step keeping the largest non-affine displacement and the strain per step
+    /// within `disp_max` (infinite when nothing moves).
+    fn displacement_dt(&self) -> f64 {
+        let d = self.config.disp_max;
+        let mut dt = f64::INFINITY;
+        let speed = self.state.max_speed();
+        if speed > 0.0 {
+            dt = d / speed;
+        }
+        if self.state.rate != 0.0 {
+            dt = dt.min(d / self.state.rate.abs());
+        }
+        dt
+    }
+
     /// Advances by `dt` with the velocities last computed. When `land_on` is given and the
     /// strain would pass it, the step is shortened to end exactly there.
     pub fn advance(&mut self, mut dt: f64, land_on: Option<f64>) {
+        if self.config.implicit_springs {
+            let next = self.displacement_dt();
+            self.spring_dt = if next.is_finite() { next } else { dt };
+        }
         let rate = self.state.rate;
         let mut new_strain = self.strain + rate * dt;
         if let Some(target) = land_on {

@@ -140,35 +140,17 @@ pub struct PointResult {
     pub point: Point,
     /// Its run summary.
     pub summary: RunSummary,
-    /// Wall time of the step loops of the sessions that completed (a session killed mid-run
-    /// loses its share), in seconds.
-    pub wall_seconds: f64,
 }
-
-const WALL_FILE: &str = "validate_wall_seconds";
 
 /// Runs, resumes or re-summarises one point.
 pub fn run_point(plan: &Plan, out: &Path, p: &Point) -> Result<PointResult, SimError> {
     let dir = point_dir(out, p);
-    let wall_path = dir.join(WALL_FILE);
-    let before: f64 = std::fs::read_to_string(&wall_path)
-        .ok()
-        .and_then(|t| t.trim().parse().ok())
-        .unwrap_or(0.0);
     let config = plan.config(p);
     let summary = match run_status(&dir)? {
         RunStatus::Absent => run(&config, &dir, false)?,
         _ => resume(&dir, false)?,
     };
-    let wall = before + summary.wall_seconds;
-    if summary.wall_seconds > 0.0 {
-        write_atomic(&wall_path, format!("{wall}\n").as_bytes())?;
-    }
-    Ok(PointResult {
-        point: *p,
-        summary,
-        wall_seconds: wall,
-    })
+    Ok(PointResult { point: *p, summary })
 }
 
 /// `η^(-1/2)` linear in φ (`η ∝ (1 − φ/φ_J)^-2`): the least-squares φ_J, or `None` with
@@ -351,8 +333,8 @@ fn csv(results: &[PointResult]) -> String {
             m.max_overlap,
             m.steps,
             m.strain,
-            r.wall_seconds,
-            r.wall_seconds / m.strain.max(1e-300)
+            r.summary.wall_seconds,
+            r.summary.wall_seconds / m.strain.max(1e-300)
         );
     }
     s
@@ -394,7 +376,7 @@ fn markdown(plan: &Plan, results: &[PointResult], checks: &[Check], command: &st
             m.contacts_per_particle,
             m.mean_overlap,
             m.steps,
-            r.wall_seconds / m.strain.max(1e-300)
+            r.summary.wall_seconds / m.strain.max(1e-300)
         );
     }
     s.push_str("\n| check | measured | target | verdict |\n|---|---|---|---|\n");

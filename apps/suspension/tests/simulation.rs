@@ -275,15 +275,26 @@ fn small_run() -> Config {
 
 #[test]
 fn resume_after_a_kill_reproduces_the_uninterrupted_run_bit_for_bit() {
-    let c = small_run();
-    let (full, summary) = run_dir(&c, "resume-full");
+    resume_reproduces(small_run(), "explicit");
+    // The implicit springs carry a step length from step to step: the checkpoint must too.
+    resume_reproduces(
+        Config {
+            implicit_springs: true,
+            ..small_run()
+        },
+        "implicit",
+    );
+}
+
+fn resume_reproduces(c: Config, name: &str) {
+    let (full, summary) = run_dir(&c, &format!("resume-full-{name}"));
     let steps = summary.steps;
     assert!(steps > 20);
     for (k, stop) in [steps / 3, steps / 2 + 7, steps - 2]
         .into_iter()
         .enumerate()
     {
-        let d = tmp(&format!("resume-killed-{k}"));
+        let d = tmp(&format!("resume-killed-{name}-{k}"));
         let opts = RunOptions {
             progress: false,
             stop_after_steps: Some(stop),
@@ -292,7 +303,7 @@ fn resume_after_a_kill_reproduces_the_uninterrupted_run_bit_for_bit() {
         assert!(!s.finished);
         assert!(!suspension::is_finished(&d));
         // Copying the directory mid-run is what a killed process leaves behind.
-        let copy = tmp(&format!("resume-copy-{k}"));
+        let copy = tmp(&format!("resume-copy-{name}-{k}"));
         copy_dir(&d, &copy);
         let resumed = suspension::resume(&copy, false).unwrap();
         assert!(resumed.finished);
@@ -307,9 +318,11 @@ fn resume_after_a_kill_reproduces_the_uninterrupted_run_bit_for_bit() {
         fs::remove_dir_all(&d).unwrap();
         fs::remove_dir_all(&copy).unwrap();
     }
-    // Resuming a finished run leaves it alone.
+    // Resuming a finished run leaves it alone, and reports the wall time it took.
     let again = suspension::resume(&full, false).unwrap();
     assert_eq!(again.frames, summary.frames);
+    assert_eq!(again.wall_seconds, summary.wall_seconds);
+    assert!(summary.wall_seconds > 0.0);
     fs::remove_dir_all(&full).unwrap();
 }
 
@@ -413,4 +426,75 @@ fn lfdem_format_writes_text_frames_that_read_back_as_the_columnar_ones() {
         }
     }
     let _ = fs::remove_dir_all(&d);
+}
+
+#[test]
+fn implicit_springs_relax_a_pressed_pair_by_backward_euler_beyond_the_explicit_bound() {
+    // Two unit spheres overlapping by δ along x (drag level, μ = 0, a vanishing imposed rate).
+    // With the springs implicit over h each moves at u = ∓ k ā δ / (ζ + 2γ + 2 h k ā) (ζ the
+    // drag, γ the contact dashpot), so a step of length dt takes
+    // δ → δ (1 − 2 k ā dt / (ζ + 2γ + 2 h k ā)): backward Euler when dt = h, and stable for
+    // any dt ≤ h, while explicit Euler (h = 0) diverges beyond dt = 2 (ζ + 2γ) / (2 k ā).
+    let c = Config {
+        dim: 2,
+        particles: 2,
+        stress: None,
+        rate: Some(1e-9),
+        mu: 0.0,
+        kn: Some(2000.0),
+        fidelity: suspension::Fidelity::Drag,
+        implicit_springs: true,
+        ..Config::default()
+    };
+    let bx = graph_persistence::PeriodicBox::new_2d(20.0, 20.0).unwrap();
+    let at = |x: f64| nalgebra::Vector2::new(x, 10.0);
+    let mut s = Simulation::<Dim2>::from_parts(
+        &c,
+        vec![1.0, 1.0],
+        vec![at(5.0), at(6.99)],
+        None,
+        bx,
+        0.0,
+        0.0,
+        0,
+        Vec::new(),
+    )
+    .unwrap();
+    let k = s.law.kn;
+    let gamma = s.law.normal_dashpot(1.0, 1.0);
+    let zeta = suspension::hydro::drag_translation(1.0);
+    let explicit_limit = (zeta + 2.0 * gamma) / k;
+    let overlap = |s: &Simulation<Dim2>| 2.0 - (s.positions[1] - s.positions[0]).norm();
+    let mut longest: f64 = 0.0;
+    let mut step = 0;
+    while overlap(&s) > 1e-9 {
+        s.compute().unwrap();
+        let h = s.state.spring_dt;
+        assert_eq!(
+            h == 0.0,
+            step == 0,
+            "only the first step is explicit (h = {h})"
+        );
+        let dt = s.choose_dt();
+        assert!(step == 0 || dt <= h);
+        let before = overlap(&s);
+        s.advance(dt, None);
+        let expected = before * (1.0 - 2.0 * k * dt / (zeta + 2.0 * gamma + 2.0 * h * k));
+        let after = overlap(&s);
+        assert!(
+            (after - expected).abs() <= 1e-9 * before + 1e-14,
+            "step {step}: overlap {after:e}, backward Euler says {expected:e}"
+        );
+        assert!(
+            after > 0.0 && after < before,
+            "step {step}: {before:e} → {after:e}"
+        );
+        longest = longest.max(dt);
+        step += 1;
+        assert!(step < 1000, "the pair does not separate");
+    }
+    assert!(
+        longest > 10.0 * explicit_limit,
+        "steps reached {longest:e}, explicit Euler is unstable beyond {explicit_limit:e}"
+    );
 }

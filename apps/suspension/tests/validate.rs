@@ -55,7 +55,11 @@ fn parallel_points_land_in_plan_order_and_a_rerun_only_resummarises() {
     for (a, b) in results.iter().zip(&again) {
         assert_eq!(a.summary.viscosity, b.summary.viscosity);
         assert_eq!(a.summary.steps, b.summary.steps);
-        assert_eq!(a.wall_seconds, b.wall_seconds, "{:?}", a.point);
+        assert_eq!(
+            a.summary.wall_seconds, b.summary.wall_seconds,
+            "{:?}",
+            a.point
+        );
     }
     fs::remove_dir_all(&out).unwrap();
 }
