@@ -137,8 +137,8 @@ pub struct Config {
     /// Contact springs integrated implicitly (linearised backward Euler): each spring acts in
     /// the velocity solve as an extra dashpot `k ā Δt`, so its force is the one at the end of
     /// the step and the stability bound `dt_stability` no longer limits the step (only
-    /// `disp_max` does). Default off: the explicit springs of the reference simulator.
-    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    /// `disp_max` does). Default on: as accurate as the reference simulator's explicit
+    /// springs at 2–4× fewer steps (measured; apps/suspension/README.md).
     pub implicit_springs: bool,
     /// Verlet skin (a units).
     pub skin: f64,
@@ -174,7 +174,7 @@ impl Default for Config {
             delta: 1e-3,
             disp_max: 1e-3,
             dt_stability: 0.5,
-            implicit_springs: false,
+            implicit_springs: true,
             skin: 1.0,
             frames_per_chunk: 50,
             transient: 1.0,
@@ -220,10 +220,28 @@ impl Config {
 
     /// Parses a TOML text; a `version` key (as written in `run.toml`) is ignored.
     pub fn from_toml_str(text: &str) -> Result<Config, SimError> {
-        let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| SimError::Toml {
+        Self::from_table(Self::table(text)?)
+    }
+
+    /// Parses a `run.toml`, which lists every key: a key missing there was not yet a key when
+    /// the run started, so it takes the value that run had, not today's default
+    /// (`implicit_springs`: false, the explicit springs of earlier versions).
+    pub fn from_run_toml(text: &str) -> Result<Config, SimError> {
+        let mut table = Self::table(text)?;
+        table
+            .entry("implicit_springs")
+            .or_insert(toml::Value::Boolean(false));
+        Self::from_table(table)
+    }
+
+    fn table(text: &str) -> Result<toml::Table, SimError> {
+        text.parse().map_err(|e: toml::de::Error| SimError::Toml {
             path: String::new(),
             message: e.to_string(),
-        })?;
+        })
+    }
+
+    fn from_table(mut table: toml::Table) -> Result<Config, SimError> {
         table.remove("version");
         toml::Value::Table(table)
             .try_into()
@@ -370,6 +388,32 @@ mod tests {
         let text = c.to_run_toml().unwrap();
         let back = Config::from_toml_str(&text).unwrap();
         assert_eq!(c, back);
+        for springs in [false, true] {
+            let c = Config {
+                implicit_springs: springs,
+                ..c.clone()
+            };
+            assert_eq!(Config::from_run_toml(&c.to_run_toml().unwrap()).unwrap(), c);
+        }
+    }
+
+    #[test]
+    fn a_run_toml_from_before_implicit_springs_resumes_explicit() {
+        let c = Config {
+            stress: Some(1.0),
+            ..Config::default()
+        };
+        assert!(c.implicit_springs, "the default");
+        let old: String = c
+            .to_run_toml()
+            .unwrap()
+            .lines()
+            .filter(|l| !l.starts_with("implicit_springs"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        assert!(!Config::from_run_toml(&old).unwrap().implicit_springs);
+        // A scene file without the key takes the default.
+        assert!(Config::from_toml_str(&old).unwrap().implicit_springs);
     }
 
     #[test]

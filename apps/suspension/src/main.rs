@@ -113,6 +113,9 @@ struct RunArgs {
     /// Largest non-affine displacement per step.
     #[arg(long = "disp-max")]
     disp_max: Option<f64>,
+    /// Contact springs by linearised backward Euler (no spring stability bound on the step).
+    #[arg(long = "implicit-springs")]
+    implicit_springs: bool,
     /// Frames per chunk file (a checkpoint at each chunk).
     #[arg(long = "frames-per-chunk")]
     frames_per_chunk: Option<usize>,
@@ -190,6 +193,9 @@ fn build_config(a: &RunArgs) -> Result<Config> {
     }
     if let Some(v) = a.disp_max {
         c.disp_max = v;
+    }
+    if a.implicit_springs {
+        c.implicit_springs = true;
     }
     if let Some(v) = a.frames_per_chunk {
         c.frames_per_chunk = v;

@@ -140,7 +140,7 @@ fn read_run_toml(dir: &Path) -> Result<(Config, u64), SimError> {
         });
     }
     let text = fs::read_to_string(&path).map_err(|e| SimError::io(&path, e))?;
-    let config = Config::from_toml_str(&text).map_err(|e| match e {
+    let config = Config::from_run_toml(&text).map_err(|e| match e {
         SimError::Toml { message, .. } => SimError::Toml {
             path: path.display().to_string(),
             message,

@@ -275,7 +275,13 @@ fn small_run() -> Config {
 
 #[test]
 fn resume_after_a_kill_reproduces_the_uninterrupted_run_bit_for_bit() {
-    resume_reproduces(small_run(), "explicit");
+    resume_reproduces(
+        Config {
+            implicit_springs: false,
+            ..small_run()
+        },
+        "explicit",
+    );
     // The implicit springs carry a step length from step to step: the checkpoint must too.
     resume_reproduces(
         Config {
