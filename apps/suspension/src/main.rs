@@ -113,9 +113,10 @@ struct RunArgs {
     /// Largest non-affine displacement per step.
     #[arg(long = "disp-max")]
     disp_max: Option<f64>,
-    /// Contact springs by linearised backward Euler (no spring stability bound on the step).
-    #[arg(long = "implicit-springs")]
-    implicit_springs: bool,
+    /// Contact springs by explicit Euler, as the reference simulator (default: implicit, by
+    /// linearised backward Euler, with no spring stability bound on the step).
+    #[arg(long = "explicit-springs")]
+    explicit_springs: bool,
     /// Frames per chunk file (a checkpoint at each chunk).
     #[arg(long = "frames-per-chunk")]
     frames_per_chunk: Option<usize>,
@@ -194,8 +195,8 @@ fn build_config(a: &RunArgs) -> Result<Config> {
     if let Some(v) = a.disp_max {
         c.disp_max = v;
     }
-    if a.implicit_springs {
-        c.implicit_springs = true;
+    if a.explicit_springs {
+        c.implicit_springs = false;
     }
     if let Some(v) = a.frames_per_chunk {
         c.frames_per_chunk = v;
