@@ -80,14 +80,16 @@ impl Plan {
     /// φ ∈ {0.50, 0.54, 0.56, 0.57}, σ̃ ∈ {0.1, 0.5, 1, 2, 5, 10, 50}, 4 strain units (1
     /// transient): twice the quick N, 2.7× its strain, 56 points. Several hours on two cores
     /// (N = 2000 and 6 strains would be about a day): run it across sessions.
+    ///
+    /// The flow curves run 2D and 3D in turn, lowest fraction first, so that a grid stopped
+    /// part-way has whole curves of both dimensions to report.
     pub fn full() -> Plan {
         let stresses = [0.1, 0.5, 1.0, 2.0, 5.0, 10.0, 50.0];
+        let phis_2d = [0.72, 0.76, 0.78, 0.79];
+        let phis_3d = [0.50, 0.54, 0.56, 0.57];
         let mut points = Vec::new();
-        for (dim, particles, phis) in [
-            (2, 1000, [0.72, 0.76, 0.78, 0.79]),
-            (3, 500, [0.50, 0.54, 0.56, 0.57]),
-        ] {
-            for phi in phis {
+        for (&phi2, &phi3) in phis_2d.iter().zip(&phis_3d) {
+            for (dim, particles, phi) in [(2, 1000, phi2), (3, 500, phi3)] {
                 for stress in stresses {
                     points.push(Point {
                         dim,
@@ -622,6 +624,15 @@ fn write_reports(
     command: &str,
     results: &[PointResult],
 ) -> Result<Vec<Check>, SimError> {
+    // Grid order (dimension, φ, σ̃), whatever order the points ran in.
+    let mut sorted = results.to_vec();
+    sorted.sort_by(|a, b| {
+        let key = |r: &PointResult| (r.point.dim, r.point.phi, r.point.stress);
+        key(a)
+            .partial_cmp(&key(b))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    let results = &sorted[..];
     let c = checks(results, plan.quick);
     write_atomic(&out.join("validate.csv"), csv(results).as_bytes())?;
     write_atomic(

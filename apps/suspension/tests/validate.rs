@@ -1,6 +1,6 @@
-//! `suspension validate` as a library call: points run in parallel land in plan order, the
-//! reports list every point, and a second call re-summarises the finished points without
-//! running them again.
+//! `suspension validate` as a library call: points run in parallel come back in plan order,
+//! the reports list every point in grid order, and a second call re-summarises the finished
+//! points without running them again.
 
 use std::fs;
 use suspension::validate::{point_dir, validate, Plan, Point};
@@ -42,7 +42,8 @@ fn parallel_points_land_in_plan_order_and_a_rerun_only_resummarises() {
     assert!(!checks.is_empty());
     let csv = fs::read_to_string(out.join("validate.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 3, "{csv}");
-    for (line, stress) in csv.lines().skip(1).zip(["0.5", "5", "1"]) {
+    // The table is in grid order (by σ̃ here), not in the plan's 0.5, 5, 1.
+    for (line, stress) in csv.lines().skip(1).zip(["0.5", "1", "5"]) {
         assert_eq!(line.split(',').nth(3), Some(stress), "{line}");
     }
     assert!(out.join("validate.md").exists() && out.join("flow_curve.png").exists());
@@ -110,4 +111,24 @@ fn a_partial_grid_reports_what_it_has_and_decides_nothing_on_a_cut_curve() {
         "the whole curve is decided: {whole:?}"
     );
     fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn the_full_plan_alternates_dimensions_and_covers_the_grid_once() {
+    let plan = Plan::full();
+    assert_eq!(plan.points.len(), 56);
+    let dims: Vec<usize> = plan.points.chunks(7).map(|c| c[0].dim).collect();
+    assert_eq!(dims, [2, 3, 2, 3, 2, 3, 2, 3]);
+    assert!(plan
+        .points
+        .chunks(7)
+        .all(|c| c.iter().all(|p| p.dim == c[0].dim && p.phi == c[0].phi)));
+    let mut keys: Vec<String> = plan
+        .points
+        .iter()
+        .map(|p| format!("{}-{}-{}", p.dim, p.phi, p.stress))
+        .collect();
+    keys.sort();
+    keys.dedup();
+    assert_eq!(keys.len(), 56);
 }
