@@ -608,6 +608,14 @@ pub fn report_finished(
     out: &Path,
     command: &str,
 ) -> Result<(Vec<PointResult>, Vec<Check>), SimError> {
+    if !out.join("runs").is_dir() {
+        return Err(SimError::RunDir {
+            path: out.display().to_string(),
+            message: "holds no state points (no runs/ folder): nothing to report; \
+                      `suspension validate --out DIR` runs them"
+                .into(),
+        });
+    }
     let mut results = Vec::new();
     for p in &plan.points {
         if run_status(&point_dir(out, p))? == RunStatus::Finished {

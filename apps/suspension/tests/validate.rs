@@ -88,6 +88,9 @@ fn a_partial_grid_reports_what_it_has_and_decides_nothing_on_a_cut_curve() {
         points: plan.points[..7].to_vec(),
         ..plan.clone()
     };
+    // Before anything has run there is nothing to report, and the error says so.
+    let e = suspension::validate::report_finished(&plan, &out, "test").unwrap_err();
+    assert!(e.to_string().contains("no state points"), "{e}");
     validate(&ran, &out, "test", 2, &mut |_| {}).unwrap();
     let (results, checks) = suspension::validate::report_finished(&plan, &out, "test").unwrap();
     assert_eq!(results.len(), 7, "the unrun point is not run by a report");
