@@ -239,15 +239,16 @@ pub struct Simulation<S: Space> {
     pos3: Vec<[f64; 3]>,
 }
 
-/// The tensor pairs of a `normal`/`full` step: each contact's dashpot (in contact order; its
-/// effective normal and tangential coefficients `X^A_11`, `Y^A_11` are written back into the
-/// contact for the frame's normal force and the stability bound), then each gap's
-/// lubrication (in gap order).
+/// The tensor pairs of a `normal`/`full` step: each contact's dashpot, with the dashpots that
+/// make its springs implicit over `spring_dt` added (in contact order; its effective normal
+/// and tangential coefficients `X^A_11`, `Y^A_11` are written back into the contact for the
+/// frame's normal force and the stability bound), then each gap's lubrication (in gap order).
 pub fn tensor_pairs<S: Space>(
     l: &LubricationSetup,
     contacts: &mut [Contact<S>],
     gaps: &[GapPair<S>],
-    springs: &ImplicitSprings,
+    law: &ContactLaw,
+    spring_dt: f64,
 ) -> Vec<TensorPair> {
     let v3 = |x: S::Vector| Vector3::from(S::to3(x));
     let vort = Vector3::from(S::ang_to3(S::vorticity_unit()));
@@ -257,7 +258,7 @@ pub fn tensor_pairs<S: Space>(
     for c in contacts.iter_mut() {
         let n = v3(c.n);
         let mut dash = contact_dashpot(c.ai, c.aj, n, l.dashpot, l.delta, l.dashpot_level);
-        let (gn, gt) = springs.law.spring_dashpots(c, springs.dt);
+        let (gn, gt) = law.spring_dashpots(c, spring_dt);
         if gn > 0.0 || gt > 0.0 {
             dash.add_surface_dashpot(c.ai, c.aj, gn, gt);
         }
@@ -288,14 +289,6 @@ pub fn tensor_pairs<S: Space>(
         });
     }
     out
-}
-
-/// The contact law and the step over which its springs act implicitly (`dt = 0`: explicit).
-pub struct ImplicitSprings {
-    /// Contact law (stiffnesses).
-    pub law: ContactLaw,
-    /// Step length.
-    pub dt: f64,
 }
 
 /// Sum of `sym(a ⊗ b)` for 3-vectors.
@@ -514,13 +507,11 @@ impl<S: Space> Simulation<S> {
                 )))
             })
             .collect();
-        let springs = ImplicitSprings {
-            law: self.law,
-            dt: if self.config.implicit_springs {
-                self.spring_dt
-            } else {
-                0.0
-            },
+        // The step the springs are implicit over (0: explicit).
+        let spring_dt = if self.config.implicit_springs {
+            self.spring_dt
+        } else {
+            0.0
         };
         let mut contacts: Vec<Contact<S>> = Vec::with_capacity(near.len());
         let mut gaps: Vec<GapPair<S>> = Vec::new();
@@ -545,7 +536,7 @@ impl<S: Space> Simulation<S> {
         let tensor = match lub {
             None => {
                 for c in contacts.iter_mut() {
-                    let (gn, gt) = springs.law.spring_dashpots(c, springs.dt);
+                    let (gn, gt) = law.spring_dashpots(c, spring_dt);
                     c.gamma_n += gn;
                     c.gamma_t += gt;
                 }
@@ -586,7 +577,7 @@ impl<S: Space> Simulation<S> {
                 Vec::new()
             }
             Some(l) => {
-                let tensor = tensor_pairs(&l, &mut contacts, &gaps, &springs);
+                let tensor = tensor_pairs(&l, &mut contacts, &gaps, &law, spring_dt);
                 let t1 = clock.elapsed().as_secs_f64();
                 self.solver.prepare(&HydroProblem {
                     radii: &self.radii,
@@ -654,7 +645,7 @@ impl<S: Space> Simulation<S> {
                 normal.max(tangential)
             })
             .fold(0.0, f64::max);
-        st.spring_dt = springs.dt;
+        st.spring_dt = spring_dt;
         st.contacts = contacts;
         st.gaps = gaps;
         st.tensor = tensor;
