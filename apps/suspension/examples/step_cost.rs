@@ -64,9 +64,10 @@ fn measure<S: Space>(c: &Config, warm: usize, steps: usize) {
     );
     if let Some(f) = s.solver().factor_stats() {
         println!(
-            "  factorisation: {} symbolic analyses in {} factorisations; nnz(R) {}, nnz(L) {}, \
-             supernodal {}",
+            "  factorisation: {} symbolic analyses ({:.3} ms/step) in {} factorisations; nnz(R) {}, \
+             nnz(L) {}, supernodal {}",
             f.symbolic - f0.symbolic,
+            per(f.symbolic_seconds - f0.symbolic_seconds),
             f.numeric - f0.numeric,
             f.nnz_matrix,
             f.nnz_factor,

@@ -150,10 +150,13 @@ pub struct SolveInfo {
 }
 
 /// Counters of the Cholesky path (to check pattern reuse and to report costs).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct FactorStats {
     /// Symbolic analyses done so far.
     pub symbolic: usize,
+    /// Wall seconds spent in them (ordering + symbolic factorisation), to weigh them against
+    /// the numeric work as the pattern changes more often in larger systems.
+    pub symbolic_seconds: f64,
     /// Numeric factorisations done so far.
     pub numeric: usize,
     /// Whether the last `factor()` reused the previous symbolic analysis.
@@ -805,8 +808,10 @@ impl SparseResistance {
         let reuse = matches!(&self.cache, Some(c) if c.keys == keys);
         if !reuse {
             self.cache = None;
+            let clock = std::time::Instant::now();
             let cache = self.symbolic_for(keys, block_col)?;
             self.stats.symbolic += 1;
+            self.stats.symbolic_seconds += clock.elapsed().as_secs_f64();
             self.cache = Some(cache);
         }
         self.stats.reused_symbolic = reuse;
