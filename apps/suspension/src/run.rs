@@ -27,7 +27,7 @@ pub struct RunOptions {
 }
 
 /// What a run (or the finished part of one) produced, from its rheology series.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct RunSummary {
     /// The run directory.
     pub dir: PathBuf,

@@ -200,8 +200,11 @@ fn published(dim: usize) -> ((f64, f64), (f64, f64)) {
     }
 }
 
-/// The derived checks of a set of results.
-pub fn checks(results: &[PointResult], quick: bool) -> Vec<Check> {
+/// The derived checks of a set of results of `plan`. Which flow curve must be CST and which
+/// DST is the plan's (its lowest and highest fraction per dimension), and a curve is whole
+/// when it has all of the plan's stresses, so a partial grid decides nothing it has not run.
+pub fn checks(plan: &Plan, results: &[PointResult]) -> Vec<Check> {
+    let quick = plan.quick;
     let mut out = Vec::new();
     let decide = |ok: bool, enough: bool| if quick || !enough { None } else { Some(ok) };
     for dim in [2usize, 3] {
@@ -221,6 +224,10 @@ pub fn checks(results: &[PointResult], quick: bool) -> Vec<Check> {
                 .map(|r| &r.summary)
         };
         let (lo, hi) = (stresses[0], stresses[stresses.len() - 1]);
+        let planned: Vec<&Point> = plan.points.iter().filter(|p| p.dim == dim).collect();
+        let planned_phi =
+            |f: fn(f64, f64) -> f64| planned.iter().map(|p| p.phi).reduce(f).unwrap_or(f64::NAN);
+        let (phi_min, phi_max) = (planned_phi(f64::min), planned_phi(f64::max));
         let ((j0, t0), (jm, tm)) = published(dim);
         // Jamming fractions from the low- and high-stress viscosities.
         for (label, s, target, tol) in [
@@ -247,7 +254,7 @@ pub fn checks(results: &[PointResult], quick: bool) -> Vec<Check> {
             });
         }
         // Thickening at every φ, CST at the lowest and DST at the highest.
-        for (k, &phi) in phis.iter().enumerate() {
+        for &phi in &phis {
             let curve: Vec<(f64, f64)> = stresses
                 .iter()
                 .filter_map(|&s| at(phi, s).map(|m| (s, m.mean_shear_rate)))
@@ -256,7 +263,7 @@ pub fn checks(results: &[PointResult], quick: bool) -> Vec<Check> {
                 continue;
             }
             // Decided only on a whole flow curve (a partial grid reports what it has).
-            let whole = curve.len() == stresses.len();
+            let whole = curve.len() == planned.iter().filter(|p| p.phi == phi).count();
             let (first, last) = (curve[0], curve[curve.len() - 1]);
             let (e_lo, e_hi) = (first.0 / first.1, last.0 / last.1);
             out.push(Check {
@@ -274,9 +281,9 @@ pub fn checks(results: &[PointResult], quick: bool) -> Vec<Check> {
                 .windows(2)
                 .map(|w| (w[1].1 / w[0].1).ln() / (w[1].0 / w[0].0).ln())
                 .fold(f64::INFINITY, f64::min);
-            let (want, target) = if k == 0 {
+            let (want, target) = if phi == phi_min {
                 (slope > 0.2, "> 0.2 (CST: γ̇ keeps growing)")
-            } else if k + 1 == phis.len() {
+            } else if phi == phi_max {
                 (slope < 0.2, "< 0.2 (DST: γ̇ barely grows or falls)")
             } else {
                 continue;
@@ -285,7 +292,7 @@ pub fn checks(results: &[PointResult], quick: bool) -> Vec<Check> {
                 name: format!("{dim}D φ = {phi}: smallest d ln γ̇ / d ln σ̃"),
                 measured: format!("{slope:.3}"),
                 target: target.into(),
-                pass: decide(want, whole && curve.len() >= 4 && phis.len() >= 2),
+                pass: decide(want, whole && curve.len() >= 4),
             });
         }
         // Friction onset: ≈ 0 at the lowest stress, most contacts at σ̃ ≥ 10.
@@ -641,7 +648,7 @@ fn write_reports(
             .unwrap_or(std::cmp::Ordering::Equal)
     });
     let results = &sorted[..];
-    let c = checks(results, plan.quick);
+    let c = checks(plan, results);
     write_atomic(&out.join("validate.csv"), csv(results).as_bytes())?;
     write_atomic(
         &out.join("validate.md"),
@@ -654,6 +661,60 @@ fn write_reports(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A finished point of `plan` with a flow curve `γ̇ = σ̃^slope`.
+    fn fake(dim: usize, phi: f64, stress: f64, slope: f64) -> PointResult {
+        let rate = stress.powf(slope);
+        PointResult {
+            point: Point {
+                dim,
+                particles: 10,
+                phi,
+                stress,
+            },
+            summary: RunSummary {
+                finished: true,
+                mean_shear_rate: rate,
+                viscosity: stress / rate,
+                ..RunSummary::default()
+            },
+        }
+    }
+
+    #[test]
+    fn cst_and_dst_are_judged_at_the_plans_lowest_and_highest_fractions() {
+        let plan = Plan::full();
+        let stresses = [0.1, 0.5, 1.0, 2.0, 5.0, 10.0, 50.0];
+        // A grid stopped after the two lowest 2D fractions: both thicken mildly (slope 0.5).
+        let mut results: Vec<PointResult> = [0.72, 0.76]
+            .iter()
+            .flat_map(|&phi| stresses.iter().map(move |&s| fake(2, phi, s, 0.5)))
+            .collect();
+        let shape = |results: &[PointResult], phi: &str| {
+            checks(&plan, results)
+                .into_iter()
+                .find(|c| c.name.starts_with(&format!("2D φ = {phi}: smallest")))
+        };
+        let cst = shape(&results, "0.72").expect("the lowest fraction is checked for CST");
+        assert!(
+            cst.target.contains("CST") && cst.pass == Some(true),
+            "{cst:?}"
+        );
+        assert!(
+            shape(&results, "0.76").is_none(),
+            "0.76 is not the plan's highest fraction: no DST verdict on it"
+        );
+        // The plan's highest fraction, with a flow curve that stalls: decided as DST.
+        results.extend(stresses.iter().map(|&s| fake(2, 0.79, s, 0.05)));
+        let dst = shape(&results, "0.79").expect("the highest fraction is checked for DST");
+        assert!(
+            dst.target.contains("DST") && dst.pass == Some(true),
+            "{dst:?}"
+        );
+        // Cut short, the same curve decides nothing.
+        results.pop();
+        assert_eq!(shape(&results, "0.79").unwrap().pass, None);
+    }
 
     #[test]
     fn phi_j_fit_recovers_a_known_divergence() {
