@@ -253,7 +253,7 @@ pub fn checks(plan: &Plan, results: &[PointResult]) -> Vec<Check> {
                 ),
             });
         }
-        // Thickening at every φ, CST at the lowest and DST at the highest.
+        // Thickening at every φ, CST at the plan's lowest and DST at its highest.
         for &phi in &phis {
             let curve: Vec<(f64, f64)> = stresses
                 .iter()
@@ -662,7 +662,7 @@ fn write_reports(
 mod tests {
     use super::*;
 
-    /// A finished point of `plan` with a flow curve `γ̇ = σ̃^slope`.
+    /// A finished point on the flow curve `γ̇ = σ̃^slope`.
     fn fake(dim: usize, phi: f64, stress: f64, slope: f64) -> PointResult {
         let rate = stress.powf(slope);
         PointResult {
