@@ -110,6 +110,9 @@ pub struct Row {
     pub outcome: Result<Measured, String>,
 }
 
+/// Frames between checkpoints of a variant's run.
+pub const CHECKPOINT_FRAMES: usize = 10;
+
 /// The configuration of one variant at one stress.
 pub fn variant_config(
     scene: &Scene,
@@ -131,6 +134,10 @@ pub fn variant_config(
         kn_per_stress: base.kn_per_stress * v.kn_factor,
         implicit_springs: v.implicit_springs,
         transient: scene.transient,
+        // A checkpoint every 10 frames (0.2 strain at the default frame spacing), so that a
+        // killed variant resumes close to where it stopped rather than at its last whole
+        // strain unit: a 3D reference at σ̃ = 10 takes half an hour per strain.
+        frames_per_chunk: CHECKPOINT_FRAMES,
         ..base
     };
     config.validate().map_err(|e| e.to_string())?;
