@@ -127,6 +127,12 @@ pub struct Config {
     /// which the simulator otherwise leaves out: the results are the same, only slower. For
     /// measuring what leaving them out saves.
     pub solve_all_dofs: bool,
+    /// Adds each sphere's own stresslet in the imposed strain, `(20/3)π η0 a³ E∞` (Einstein:
+    /// η_r → 1 + 2.5φ in the dilute limit). Off by default: the reference simulator LF_DEM
+    /// leaves it out (its stress is contacts + pair stresslets + solvent, PHYSICS.md), and
+    /// with it on η_r sits 2.5φ (3D) or (10/3) Σπa³/A (2D, 3.1 at φ_A = 0.78) above LF_DEM's on
+    /// the same configuration (tests/lfdem_model.rs).
+    pub one_body_stresslet: bool,
     /// Lubrication regularisation δ (reduced gap), also sets the contact dashpot values.
     pub delta: f64,
     /// Largest non-affine displacement per step (a units).
@@ -171,6 +177,7 @@ impl Default for Config {
             relaxation_time: 1e-3,
             tangential_dashpot: true,
             solve_all_dofs: false,
+            one_body_stresslet: false,
             delta: 1e-3,
             disp_max: 1e-3,
             dt_stability: 0.5,
@@ -225,12 +232,16 @@ impl Config {
 
     /// Parses a `run.toml`, which lists every key: a key missing there was not yet a key when
     /// the run started, so it takes the value that run had, not today's default
-    /// (`implicit_springs`: false, the explicit springs of earlier versions).
+    /// (`implicit_springs`: false, the explicit springs of earlier versions;
+    /// `one_body_stresslet`: true, which earlier versions always added).
     pub fn from_run_toml(text: &str) -> Result<Config, SimError> {
         let mut table = Self::table(text)?;
         table
             .entry("implicit_springs")
             .or_insert(toml::Value::Boolean(false));
+        table
+            .entry("one_body_stresslet")
+            .or_insert(toml::Value::Boolean(true));
         Self::from_table(table)
     }
 
@@ -414,6 +425,24 @@ mod tests {
         assert!(!Config::from_run_toml(&old).unwrap().implicit_springs);
         // A scene file without the key takes the default.
         assert!(Config::from_toml_str(&old).unwrap().implicit_springs);
+    }
+
+    #[test]
+    fn a_run_toml_from_before_the_one_body_option_resumes_with_it() {
+        let c = Config {
+            stress: Some(1.0),
+            ..Config::default()
+        };
+        assert!(!c.one_body_stresslet, "the default");
+        let old: String = c
+            .to_run_toml()
+            .unwrap()
+            .lines()
+            .filter(|l| !l.starts_with("one_body_stresslet"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        assert!(Config::from_run_toml(&old).unwrap().one_body_stresslet);
+        assert!(!Config::from_toml_str(&old).unwrap().one_body_stresslet);
     }
 
     #[test]

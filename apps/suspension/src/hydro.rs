@@ -149,9 +149,10 @@ pub trait ResistanceSolver<S: Space>: Send {
         let s1 = self.solve(rhs1, q1)?;
         Ok((s0, s1))
     }
-    /// Sum of hydrodynamic stresslets (units of 6πη0 a³ γ̇0, not divided by the volume) for
-    /// disturbance velocity `q` at shear rate `rate`: `−R_SU q + rate R_SE : Ê∞`. Pair blocks
-    /// that count as contact stress (the dashpots) are not included.
+    /// Sum of the lubricating pairs' stresslets (units of 6πη0 a³ γ̇0, not divided by the
+    /// volume) for disturbance velocity `q` at shear rate `rate`: `−R_SU q + rate R_SE : Ê∞`.
+    /// Pair blocks that count as contact stress (the dashpots) are not included, nor is the
+    /// one-body stresslet (see [`crate::Config::one_body_stresslet`]).
     fn stresslet_sum(&self, q: &[Gen<S>], rate: f64) -> Matrix3<f64>;
     /// Counters of a sparse factorisation (symbolic analyses, factorisations, fill), for
     /// solvers that have one.
@@ -377,15 +378,9 @@ impl<S: Space> ResistanceSolver<S> for DragSolver<S> {
         })
     }
 
-    fn stresslet_sum(&self, _q: &[Gen<S>], rate: f64) -> Matrix3<f64> {
-        // One-body: a sphere in a straining flow carries the stresslet (20/3)πη0 a³ E∞, i.e.
-        // (10/9) a³ E∞ in units of 6πη0; translation and rotation carry none.
-        let a3: f64 = self.radii.iter().map(|a| a * a * a).sum();
-        let mut s = Matrix3::zeros();
-        let e = 0.5 * rate * 10.0 / 9.0 * a3;
-        s[(0, 1)] = e;
-        s[(1, 0)] = e;
-        s
+    fn stresslet_sum(&self, _q: &[Gen<S>], _rate: f64) -> Matrix3<f64> {
+        // No pair carries a stresslet at this level.
+        Matrix3::zeros()
     }
 }
 

@@ -613,6 +613,12 @@ impl<S: Space> Simulation<S> {
         let scale = 6.0 * PI / volume;
         sig0 += self.solver.stresslet_sum(&st.q0, 0.0);
         sig1 += self.solver.stresslet_sum(&st.q1, 1.0);
+        if self.config.one_body_stresslet {
+            // (20/3)πη0 a³ E∞ per sphere, (10/9) a³ E∞ in units of 6πη0, with E_xy = γ̇/2.
+            let e = 0.5 * 10.0 / 9.0 * self.radii.iter().map(|a| a * a * a).sum::<f64>();
+            sig1[(0, 1)] += e;
+            sig1[(1, 0)] += e;
+        }
         sig0 *= scale;
         sig1 *= scale;
         // Solvent: 2 η0 E∞, i.e. σ_xy = γ̇ in σ0 units.

@@ -499,12 +499,7 @@ impl<S: Space> ResistanceSolver<S> for SparseSolver<S> {
     }
 
     fn stresslet_sum(&self, q: &[Gen<S>], rate: f64) -> Matrix3<f64> {
-        // One-body stresslet (10/9) a³ E∞ per particle, as at the drag level.
-        let a3: f64 = self.radii.iter().map(|a| a * a * a).sum();
         let mut s = Matrix3::zeros();
-        let e = 0.5 * rate * 10.0 / 9.0 * a3;
-        s[(0, 1)] = e;
-        s[(1, 0)] = e;
         let strain = self.strain_unit * rate;
         let v = |x: S::Vector| Vector3::from(S::to3(x));
         let w = |x: S::Ang| Vector3::from(S::ang_to3(x));

@@ -122,6 +122,30 @@ fn stress_control_hits_the_target_every_step() {
 }
 
 #[test]
+fn the_one_body_stresslet_adds_einsteins_viscosity_and_is_off_by_default() {
+    // Each sphere's own stresslet in the imposed strain adds 2.5 φ to η_r in 3D (Einstein),
+    // whatever the contacts do; it leaves the motion alone.
+    let phi = 0.05;
+    let eta = |one_body: bool| {
+        let c = Config {
+            one_body_stresslet: one_body,
+            ..cfg(3, 40, phi, 1.0)
+        };
+        let mut sim = Simulation::<Dim3>::new(&c).unwrap();
+        sim.compute().unwrap();
+        (sim.state.stress1[(0, 1)], sim.state.q1.clone())
+    };
+    let (without, q_without) = eta(false);
+    let (with, q_with) = eta(true);
+    assert!(
+        (with - without - 2.5 * phi).abs() < 1e-12,
+        "{with} − {without}"
+    );
+    assert_eq!(q_with, q_without);
+    assert!(!Config::default().one_body_stresslet);
+}
+
+#[test]
 fn rate_control_keeps_the_rate_and_strain_advances_with_it() {
     let c = Config {
         stress: None,
