@@ -114,6 +114,10 @@ fn replay<S: Space>(config: &Config, frame: &suspension::Frame, end: f64) -> Vec
         let dt = sim.choose_dt();
         sim.advance(dt, Some(next));
     }
-    eprintln!("{} steps in {:.1} s", sim.step, clock.elapsed().as_secs_f64());
+    eprintln!(
+        "{} steps in {:.1} s",
+        sim.step,
+        clock.elapsed().as_secs_f64()
+    );
     out
 }
