@@ -57,7 +57,7 @@ pub struct Scene {
 pub const REFERENCE: &str = "full-d1e-3";
 
 /// The default variants: the reference, the cheaper fidelity levels, larger steps, a
-/// softer and a stiffer contact, and implicit springs at two step bounds.
+/// softer and a stiffer contact, and implicit springs at three step bounds.
 pub fn default_variants() -> Vec<Variant> {
     use suspension::Fidelity::*;
     let v = |name: &str, fidelity, disp_max, kn_factor| Variant {
@@ -81,6 +81,7 @@ pub fn default_variants() -> Vec<Variant> {
         v("full-d1e-3-kn2", Full, 1e-3, 2.0),
         implicit("full-d1e-3-implicit", 1e-3),
         implicit("full-d3e-3-implicit", 3e-3),
+        implicit("full-d1e-2-implicit", 1e-2),
     ]
 }
 
