@@ -78,8 +78,10 @@ impl Plan {
 
     /// The full plan: 2D N = 1000 at φ_A ∈ {0.72, 0.76, 0.78, 0.79} and 3D N = 500 at
     /// φ ∈ {0.50, 0.54, 0.56, 0.57}, σ̃ ∈ {0.1, 0.5, 1, 2, 5, 10, 50}, 4 strain units (1
-    /// transient): twice the quick N, 2.7× its strain, 56 points. Several hours on two cores
-    /// (N = 2000 and 6 strains would be about a day): run it across sessions.
+    /// transient): twice the quick N, 2.7× its strain, 56 points; then the lowest stress
+    /// nearer frictionless jamming, 2D φ_A ∈ {0.82, 0.84} and 3D φ ∈ {0.60, 0.62}, for the
+    /// φ_J^0 fit (see [`JAMMING_FIT_FRACTIONS`]). Many hours on two cores (N = 2000 and 6
+    /// strains would be about a day): run it across sessions.
     ///
     /// The flow curves run 2D and 3D in turn, lowest fraction first, so that a grid stopped
     /// part-way has whole curves of both dimensions to report.
@@ -98,6 +100,16 @@ impl Plan {
                         stress,
                     });
                 }
+            }
+        }
+        for (dim, particles, phis) in [(2, 1000, [0.82, 0.84]), (3, 500, [0.60, 0.62])] {
+            for phi in phis {
+                points.push(Point {
+                    dim,
+                    particles,
+                    phi,
+                    stress: stresses[0],
+                });
             }
         }
         Plan {
@@ -154,6 +166,12 @@ pub fn run_point(plan: &Plan, out: &Path, p: &Point) -> Result<PointResult, SimE
     };
     Ok(PointResult { point: *p, summary })
 }
+
+/// How many of the highest fractions the φ_J fits use. `η ∝ (1 − φ/φ_J)^-2` is the law
+/// near jamming only: farther out η grows more slowly, so a fit through every fraction puts
+/// φ_J too high (2D at σ̃ = 0.1: 0.934 from φ_A 0.72–0.78 with the one-body stresslet,
+/// 0.871 from the pair 0.78–0.82, measured).
+pub const JAMMING_FIT_FRACTIONS: usize = 3;
 
 /// `η^(-1/2)` linear in φ (`η ∝ (1 − φ/φ_J)^-2`): the least-squares φ_J, or `None` with
 /// fewer than two points or a non-decreasing line.
@@ -225,8 +243,17 @@ pub fn checks(plan: &Plan, results: &[PointResult]) -> Vec<Check> {
         };
         let (lo, hi) = (stresses[0], stresses[stresses.len() - 1]);
         let planned: Vec<&Point> = plan.points.iter().filter(|p| p.dim == dim).collect();
-        let planned_phi =
-            |f: fn(f64, f64) -> f64| planned.iter().map(|p| p.phi).reduce(f).unwrap_or(f64::NAN);
+        let planned_at = |phi: f64| planned.iter().filter(|p| p.phi == phi).count();
+        // The flow curves are the planned fractions with more than one stress (the jamming
+        // points have one).
+        let planned_phi = |f: fn(f64, f64) -> f64| {
+            planned
+                .iter()
+                .map(|p| p.phi)
+                .filter(|&phi| planned_at(phi) > 1)
+                .reduce(f)
+                .unwrap_or(f64::NAN)
+        };
         let (phi_min, phi_max) = (planned_phi(f64::min), planned_phi(f64::max));
         let ((j0, t0), (jm, tm)) = published(dim);
         // Jamming fractions from the low- and high-stress viscosities.
@@ -234,16 +261,19 @@ pub fn checks(plan: &Plan, results: &[PointResult]) -> Vec<Check> {
             ("frictionless φ_J^0 (lowest σ̃)", lo, j0, t0),
             ("frictional φ_J^μ (highest σ̃)", hi, jm, tm),
         ] {
-            let pts: Vec<(f64, f64)> = phis
+            let mut pts: Vec<(f64, f64)> = phis
                 .iter()
                 .filter_map(|&p| at(p, s).map(|m| (p, m.viscosity)))
                 .filter(|v| v.1.is_finite() && v.1 > 0.0)
                 .collect();
+            let skip = pts.len().saturating_sub(JAMMING_FIT_FRACTIONS);
+            pts.drain(..skip);
             let fit = fit_phi_j(&pts);
+            let used: Vec<String> = pts.iter().map(|p| p.0.to_string()).collect();
             out.push(Check {
                 name: format!("{dim}D {label}, fit of η_r ∝ (1 − φ/φ_J)^−2 at σ̃ = {s}"),
                 measured: match fit {
-                    Some(f) => format!("{f:.3} (from {} φ)", pts.len()),
+                    Some(f) => format!("{f:.3} (φ = {})", used.join(", ")),
                     None => format!("no fit ({} φ)", pts.len()),
                 },
                 target: format!("{target} ± {tol}"),
@@ -263,7 +293,7 @@ pub fn checks(plan: &Plan, results: &[PointResult]) -> Vec<Check> {
                 continue;
             }
             // Decided only on a whole flow curve (a partial grid reports what it has).
-            let whole = curve.len() == planned.iter().filter(|p| p.phi == phi).count();
+            let whole = curve.len() == planned_at(phi);
             let (first, last) = (curve[0], curve[curve.len() - 1]);
             let (e_lo, e_hi) = (first.0 / first.1, last.0 / last.1);
             out.push(Check {
@@ -714,6 +744,37 @@ mod tests {
         // Cut short, the same curve decides nothing.
         results.pop();
         assert_eq!(shape(&results, "0.79").unwrap().pass, None);
+    }
+
+    #[test]
+    fn the_jamming_fit_takes_the_fractions_nearest_jamming() {
+        // η_r = (1 − φ/0.855)^−2 at the three highest 2D fractions of the plan's lowest
+        // stress, a slower rise below them (as measured): the fit must see only the three.
+        let plan = Plan::full();
+        let law = |phi: f64| (1.0 - phi / 0.855).powi(-2);
+        let results: Vec<PointResult> = [0.72, 0.76, 0.78, 0.79, 0.82, 0.84]
+            .iter()
+            .map(|&phi| {
+                let eta = if phi >= 0.79 {
+                    law(phi)
+                } else {
+                    0.5 * law(phi)
+                };
+                let mut r = fake(2, phi, 0.1, 1.0);
+                r.summary.viscosity = eta;
+                r.summary.mean_shear_rate = 0.1 / eta;
+                r
+            })
+            .collect();
+        let fit = checks(&plan, &results)
+            .into_iter()
+            .find(|c| c.name.starts_with("2D frictionless φ_J^0"))
+            .unwrap();
+        assert!(
+            fit.measured.starts_with("0.855 (φ = 0.79, 0.82, 0.84)"),
+            "{fit:?}"
+        );
+        assert_eq!(fit.pass, Some(true));
     }
 
     #[test]
