@@ -408,6 +408,16 @@ mod tests {
         }
     }
 
+    /// The `run.toml` of `c` as a version before `key` existed wrote it.
+    fn run_toml_without(c: &Config, key: &str) -> String {
+        c.to_run_toml()
+            .unwrap()
+            .lines()
+            .filter(|l| !l.starts_with(key))
+            .map(|l| format!("{l}\n"))
+            .collect()
+    }
+
     #[test]
     fn a_run_toml_from_before_implicit_springs_resumes_explicit() {
         let c = Config {
@@ -415,13 +425,7 @@ mod tests {
             ..Config::default()
         };
         assert!(c.implicit_springs, "the default");
-        let old: String = c
-            .to_run_toml()
-            .unwrap()
-            .lines()
-            .filter(|l| !l.starts_with("implicit_springs"))
-            .map(|l| format!("{l}\n"))
-            .collect();
+        let old = run_toml_without(&c, "implicit_springs");
         assert!(!Config::from_run_toml(&old).unwrap().implicit_springs);
         // A scene file without the key takes the default.
         assert!(Config::from_toml_str(&old).unwrap().implicit_springs);
@@ -434,13 +438,7 @@ mod tests {
             ..Config::default()
         };
         assert!(!c.one_body_stresslet, "the default");
-        let old: String = c
-            .to_run_toml()
-            .unwrap()
-            .lines()
-            .filter(|l| !l.starts_with("one_body_stresslet"))
-            .map(|l| format!("{l}\n"))
-            .collect();
+        let old = run_toml_without(&c, "one_body_stresslet");
         assert!(Config::from_run_toml(&old).unwrap().one_body_stresslet);
         assert!(!Config::from_toml_str(&old).unwrap().one_body_stresslet);
     }
