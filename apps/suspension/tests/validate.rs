@@ -119,13 +119,25 @@ fn a_partial_grid_reports_what_it_has_and_decides_nothing_on_a_cut_curve() {
 #[test]
 fn the_full_plan_alternates_dimensions_and_covers_the_grid_once() {
     let plan = Plan::full();
-    assert_eq!(plan.points.len(), 56);
-    let dims: Vec<usize> = plan.points.chunks(7).map(|c| c[0].dim).collect();
+    assert_eq!(plan.points.len(), 60);
+    // 8 flow curves of 7 stresses, 2D and 3D in turn ...
+    let (curves, jamming) = plan.points.split_at(56);
+    let dims: Vec<usize> = curves.chunks(7).map(|c| c[0].dim).collect();
     assert_eq!(dims, [2, 3, 2, 3, 2, 3, 2, 3]);
-    assert!(plan
-        .points
+    assert!(curves
         .chunks(7)
         .all(|c| c.iter().all(|p| p.dim == c[0].dim && p.phi == c[0].phi)));
+    // ... then the lowest stress nearer jamming than any flow curve, two fractions each.
+    for dim in [2, 3] {
+        let top = curves
+            .iter()
+            .filter(|p| p.dim == dim)
+            .map(|p| p.phi)
+            .fold(0.0, f64::max);
+        let near: Vec<_> = jamming.iter().filter(|p| p.dim == dim).collect();
+        assert_eq!(near.len(), 2);
+        assert!(near.iter().all(|p| p.phi > top && p.stress == 0.1));
+    }
     let mut keys: Vec<String> = plan
         .points
         .iter()
@@ -133,5 +145,5 @@ fn the_full_plan_alternates_dimensions_and_covers_the_grid_once() {
         .collect();
     keys.sort();
     keys.dedup();
-    assert_eq!(keys.len(), 56);
+    assert_eq!(keys.len(), 60);
 }
