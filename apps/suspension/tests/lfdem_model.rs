@@ -423,8 +423,9 @@ fn our_solve_on_lfdem_configurations_gives_its_shear_rate_and_velocities() {
     }
 }
 
-/// The `data_` rows `(strain, shear rate)` of a sample.
-fn shear_rate_history(name: &str) -> Vec<(f64, f64)> {
+/// The numeric `data_` rows of a sample (columns: 2 strain, 3 shear rate, 10 and 11 N1 and N2
+/// over the shear rate, 12 particle pressure).
+fn data_rows(name: &str) -> Vec<Vec<f64>> {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("tests/data")
         .join(name);
@@ -442,11 +443,60 @@ fn shear_rate_history(name: &str) -> Vec<(f64, f64)> {
         .unwrap()
         .lines()
         .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
-        .map(|l| {
-            let v: Vec<f64> = l.split_whitespace().map(|t| t.parse().unwrap()).collect();
-            (v[1], v[2])
-        })
+        .map(|l| l.split_whitespace().map(|t| t.parse().unwrap()).collect())
         .collect()
+}
+
+/// `(strain, shear rate)` of every `data_` row.
+fn shear_rate_history(name: &str) -> Vec<(f64, f64)> {
+    data_rows(name).iter().map(|v| (v[1], v[2])).collect()
+}
+
+#[test]
+fn normal_stress_differences_match_lfdem_and_the_pressure_differs_by_its_trace() {
+    // N1 = σ_xx − σ_yy and N2 = σ_yy − σ_zz (our axes; LF_DEM's gradient is its z) on
+    // LF_DEM's configurations, against its data_ rows (N1/γ̇ and N2/γ̇ times its γ̇). Frame 0 is the
+    // hydrodynamics alone; frame 1's contacts are known to a few per cent (see above).
+    for (name, frame, tol) in [(D2, 0, 1e-3), (D2, 1, 1e-2), (D3, 0, 1e-3), (D3, 1, 1e-2)] {
+        let s = sample(name);
+        let stress = if s.dim == 2 {
+            let mut sim = simulation_on::<Dim2>(&s, frame);
+            sim.compute().unwrap();
+            sim.state.stress
+        } else {
+            let mut sim = simulation_on::<Dim3>(&s, frame);
+            sim.compute().unwrap();
+            sim.state.stress
+        };
+        let row = data_rows(name)
+            .into_iter()
+            .find(|r| (r[1] - s.par[frame].strain).abs() < 1e-9)
+            .unwrap();
+        // Compared as stresses (their rate differs from ours by up to 1 % on frame 1).
+        let n1 = stress[(0, 0)] - stress[(1, 1)];
+        let n2 = stress[(1, 1)] - stress[(2, 2)];
+        let (lf_n1, lf_n2) = (row[9] * row[2], row[10] * row[2]);
+        println!("{name} frame {frame}: N1 {n1:.4} (LF_DEM {lf_n1:.4}), N2 {n2:.4} ({lf_n2:.4})");
+        assert!(
+            (n1 - lf_n1).abs() < tol * s.stress,
+            "{name} frame {frame}: N1"
+        );
+        assert!(
+            (n2 - lf_n2).abs() < tol * s.stress,
+            "{name} frame {frame}: N2"
+        );
+        // Our lubrication stresslets are traceless; LF_DEM's keep an isotropic part and its
+        // pressure divides the trace by 3 in 2D too: on the contact-free frame our pressure
+        // is 0 and LF_DEM's is not (a convention, documented in the README).
+        if frame == 0 {
+            assert!(stress.trace().abs() < 1e-9 * s.stress);
+            assert!(
+                row[11].abs() > 0.1,
+                "LF_DEM's hydrodynamic pressure {}",
+                row[11]
+            );
+        }
+    }
 }
 
 #[test]
