@@ -1,7 +1,8 @@
 //! The model against the reference simulator itself: LF_DEM's frames (tests/data) list every
 //! particle's velocity and every pair's lubrication and contact forces, so our force laws,
-//! fed LF_DEM's velocities, must give LF_DEM's forces; and our whole velocity solve, fed one
-//! of its configurations, must give its shear rate and velocities.
+//! fed LF_DEM's velocities, must give LF_DEM's forces; our whole velocity solve, fed one of
+//! its configurations, must give its shear rate, velocities and normal stress differences;
+//! and a run started from its first frame must follow its shear rate.
 //!
 //! LF_DEM's 2D runs live in its x–z plane (gradient along z). Every vector is mapped to our
 //! axes by the proper rotation `(x, y, z) → (x, z, −y)`; the solid-body rotation of the flow
@@ -65,18 +66,19 @@ struct Sample {
     int: Vec<RawFrame>,
 }
 
-fn sample(name: &str) -> Sample {
+/// The file of a sample whose name starts with `prefix` (`par_`, `int_`, `data_`).
+fn sample_file(name: &str, prefix: &str) -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("tests/data")
         .join(name);
-    let find = |prefix: &str| {
-        let p = fs::read_dir(&dir)
-            .unwrap()
-            .map(|e| e.unwrap().path())
-            .find(|p| p.file_name().unwrap().to_string_lossy().starts_with(prefix))
-            .unwrap();
-        raw_frames(&p)
-    };
+    fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.file_name().unwrap().to_string_lossy().starts_with(prefix))
+        .unwrap()
+}
+
+fn sample(name: &str) -> Sample {
     // From the runs' clm_mu1.txt: kn = 1000s (2D) and 100s (3D), i.e. k_n = c σ̃/(6π) in F0/a.
     let (dim, side, stress, kn_per_stress) = if name.starts_with("2d") {
         (2, 51.6458, 50.0, 1000.0)
@@ -88,8 +90,8 @@ fn sample(name: &str) -> Sample {
         side,
         stress,
         kn: kn_per_stress * stress / (6.0 * PI),
-        par: find("par_"),
-        int: find("int_"),
+        par: raw_frames(&sample_file(name, "par_")),
+        int: raw_frames(&sample_file(name, "int_")),
     }
 }
 
@@ -426,20 +428,7 @@ fn our_solve_on_lfdem_configurations_gives_its_shear_rate_and_velocities() {
 /// The numeric `data_` rows of a sample (columns: 2 strain, 3 shear rate, 10 and 11 N1 and N2
 /// over the shear rate, 12 particle pressure).
 fn data_rows(name: &str) -> Vec<Vec<f64>> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(name);
-    let path = fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .find(|p| {
-            p.file_name()
-                .unwrap()
-                .to_string_lossy()
-                .starts_with("data_")
-        })
-        .unwrap();
-    fs::read_to_string(path)
+    fs::read_to_string(sample_file(name, "data_"))
         .unwrap()
         .lines()
         .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
