@@ -12,7 +12,6 @@ use std::f64::consts::PI;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use graph_persistence::PeriodicBox;
 use nalgebra::Vector3;
 use suspension::contact::{ContactLaw, ContactMemory};
 use suspension::sim::{tensor_pairs, GapPair, LubricationSetup};
@@ -121,11 +120,12 @@ fn sample_config(s: &Sample, n: usize, relaxation_time: f64) -> Config {
 
 /// A particle row's disturbance velocity `(U − U∞, Ω − Ω∞)` in our axes at shear rate `rate`
 /// (u∞ = γ̇ y x̂, Ω∞ = −γ̇/2 ẑ).
-fn disturbance(row: &[f64], rate: f64) -> (Vector3<f64>, Vector3<f64>) {
+fn disturbance(row: &[f64], rate: f64) -> Gen<Dim3> {
     let x = ours(&row[2..5]);
-    let u = ours(&row[5..8]) - Vector3::new(rate * x.y, 0.0, 0.0);
-    let w = ours(&row[8..11]) + Vector3::new(0.0, 0.0, rate / 2.0);
-    (u, w)
+    Gen {
+        v: ours(&row[5..8]) - Vector3::new(rate * x.y, 0.0, 0.0),
+        w: ours(&row[8..11]) + Vector3::new(0.0, 0.0, rate / 2.0),
+    }
 }
 
 /// Our pair forces fed LF_DEM's velocities beside the forces LF_DEM wrote, as
@@ -172,11 +172,11 @@ fn pair_forces(s: &Sample, relaxation_time: f64) -> Groups {
             written.into_iter().partition(|(state, _)| *state != 0);
         let rows = contact_rows.iter().chain(&gap_rows);
         for ((k, (state, r)), p) in rows.enumerate().zip(&pairs) {
-            let gen = |row: &[f64]| {
-                let (u, w) = disturbance(row, rate);
-                Gen::<Dim3> { v: u, w }
-            };
-            let f = p.forces(&gen(&fp.rows[p.i]), &gen(&fp.rows[p.j]), rate)[0];
+            let f = p.forces(
+                &disturbance(&fp.rows[p.i], rate),
+                &disturbance(&fp.rows[p.j], rate),
+                rate,
+            )[0];
             let n = ours(&r[3..6]);
             // LF_DEM writes the normal parts as magnitudes, positive when repulsive.
             let f_normal = -n.dot(&f);
@@ -260,10 +260,6 @@ fn frictional_springs(s: &Sample, frame: usize) -> Vec<FrictionalSpring> {
     let config = sample_config(s, fp.rows.len(), sample_relaxation_time(s.kn)).resolved();
     let law = ContactLaw::from_config(&config);
     let setup = LubricationSetup::from_config(&config).unwrap();
-    let gen = |row: &[f64]| {
-        let (u, w) = disturbance(row, fp.rate);
-        Gen::<Dim3> { v: u, w }
-    };
     s.int[frame]
         .rows
         .iter()
@@ -275,7 +271,11 @@ fn frictional_springs(s: &Sample, frame: usize) -> Vec<FrictionalSpring> {
             let dist = (2.0 + r[6]) * 0.5 * (ai + aj);
             let mut c = [law.evaluate::<Dim3>(i, j, [0; 3], n * dist, dist, ai, aj, None)];
             let p = tensor_pairs(&setup, &mut c, &[], &law, 0.0)[0];
-            let dash = p.forces(&gen(&fp.rows[i]), &gen(&fp.rows[j]), fp.rate)[0];
+            let dash = p.forces(
+                &disturbance(&fp.rows[i], fp.rate),
+                &disturbance(&fp.rows[j], fp.rate),
+                fp.rate,
+            )[0];
             FrictionalSpring {
                 i,
                 j,
@@ -356,12 +356,7 @@ fn simulation_on<S: Space>(s: &Sample, frame: usize) -> Simulation<S> {
         })
         .collect();
     memory.sort_by_key(|m| (m.i, m.j));
-    let box0 = if s.dim == 2 {
-        PeriodicBox::new_2d(s.side, s.side)
-    } else {
-        PeriodicBox::new_3d(s.side, s.side, s.side)
-    }
-    .unwrap();
+    let box0 = S::cube(s.side).unwrap();
     Simulation::from_parts(
         &config, radii, positions, None, box0, fp.strain, 0.0, 0, memory,
     )
@@ -377,7 +372,7 @@ fn solve_on<S: Space>(s: &Sample, frame: usize) -> (f64, f64, f64, [usize; 2]) {
     let rate = sim.state.rate;
     let (mut diff, mut norm) = (0.0, 0.0);
     for (row, q) in fp.rows.iter().zip(&sim.state.velocity) {
-        let (u_lf, _) = disturbance(row, fp.rate);
+        let u_lf = disturbance(row, fp.rate).v;
         let u = Vector3::from(S::to3(q.v));
         diff += (u - u_lf).norm_squared();
         norm += u_lf.norm_squared();
