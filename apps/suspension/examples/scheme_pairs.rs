@@ -1,63 +1,76 @@
-//! Paired comparison of time-integration schemes from the same states: is the implicit-spring
-//! default biased in the thickened (chaotic) regime, where single long runs of two schemes
-//! differ by their run-to-run spread?
+//! Paired comparison from the same states: are the implicit-spring default and the default
+//! contact stiffness biased in the thickened (chaotic) regime, where single long runs of two
+//! settings differ by their run-to-run spread?
 //!
 //! One default run is sheared past a transient; from each of `WINDOWS` states along it (every
-//! `SPACING` strain) every scheme is run for `WINDOW` strain. Over a window shorter than the
-//! trajectories take to part, the schemes see the same particles, so the window-by-window
-//! differences of η_r = σ̃ Δt / Δγ measure the schemes, not the chaos. The reference is the
-//! explicit scheme at half its stability step. Two rows change the contact stiffness instead
-//! of the scheme: whether the default k_n is stiff enough is the same kind of question.
+//! `SPACING` strain) every row of the chosen set is sheared `SETTLE` strain, then measured over
+//! `WINDOW` strain. Over windows shorter than the trajectories take to part, the rows see the
+//! same particles, so the window-by-window differences of η_r = σ̃ Δt / Δγ measure the
+//! settings, not the chaos. The first row is the reference.
+//! - `schemes`: time integration; the reference is the explicit scheme at half its stability
+//!   step. They start from identical states, so `SETTLE` 0 will do.
+//! - `stiffness`: k_n halved and doubled against the default. A new stiffness starts from the
+//!   default's overlaps, far from its own, so give it a `SETTLE` (0.1 strain) to relax.
 //!
-//! `cargo run --release -p suspension --example scheme_pairs -- DIM N PHI STRESS [WINDOWS]
-//! [WINDOW] [SPACING] [TRANSIENT] [SEED]`, e.g. `... -- 2 500 0.78 10 12 0.05 0.15 0.5 1`.
+//! `cargo run --release -p suspension --example scheme_pairs -- SET DIM N PHI STRESS [WINDOWS]
+//! [WINDOW] [SPACING] [TRANSIENT] [SEED] [SETTLE]`, e.g. `... -- schemes 2 500 0.78 10 10 0.1
+//! 0.2 0.5 1 0`.
 
 use suspension::space::Space;
 use suspension::{Config, Dim2, Dim3, Simulation};
 
-/// A scheme: its name and how it changes the default configuration.
-struct Scheme {
+/// A row: its name and how it changes the default configuration.
+struct Row {
     name: &'static str,
     apply: fn(&mut Config),
 }
 
-const SCHEMES: [Scheme; 7] = [
-    Scheme {
+const SCHEMES: [Row; 6] = [
+    Row {
         name: "explicit, dt_stability 0.25",
         apply: |c| {
             c.implicit_springs = false;
             c.dt_stability = 0.25;
         },
     },
-    Scheme {
+    Row {
         name: "explicit, dt_stability 0.5",
         apply: |c| c.implicit_springs = false,
     },
-    Scheme {
+    Row {
         name: "implicit, disp_max 5e-4",
         apply: |c| c.disp_max = 5e-4,
     },
-    Scheme {
+    Row {
         name: "implicit, disp_max 1e-3 (default)",
         apply: |_| {},
     },
-    Scheme {
+    Row {
         name: "implicit, disp_max 3e-3",
         apply: |c| c.disp_max = 3e-3,
     },
-    // Not schemes but the model's stiffness: the windows start from the default's overlaps,
-    // which relax to the new stiffness within a small fraction of the window.
-    Scheme {
-        name: "implicit, k_n × 0.5",
+    Row {
+        name: "implicit, disp_max 1e-2",
+        apply: |c| c.disp_max = 1e-2,
+    },
+];
+
+const STIFFNESS: [Row; 3] = [
+    Row {
+        name: "k_n default",
+        apply: |_| {},
+    },
+    Row {
+        name: "k_n × 0.5",
         apply: |c| c.kn_per_stress *= 0.5,
     },
-    Scheme {
-        name: "implicit, k_n × 2",
+    Row {
+        name: "k_n × 2",
         apply: |c| c.kn_per_stress *= 2.0,
     },
 ];
 
-/// What one window of one scheme measured.
+/// What one window of one row measured.
 #[derive(Clone, Copy, Default)]
 struct Window {
     viscosity: f64,
@@ -68,56 +81,77 @@ struct Window {
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    if args.len() < 4 {
-        eprintln!(
-            "usage: scheme_pairs DIM N PHI STRESS [WINDOWS] [WINDOW] [SPACING] [TRANSIENT] [SEED]"
-        );
-        std::process::exit(2);
-    }
+    let usage = "usage: scheme_pairs schemes|stiffness DIM N PHI STRESS [WINDOWS] [WINDOW] \
+                 [SPACING] [TRANSIENT] [SEED] [SETTLE]";
+    let rows: &[Row] = match args.first().map(String::as_str) {
+        Some("schemes") if args.len() >= 5 => &SCHEMES,
+        Some("stiffness") if args.len() >= 5 => &STIFFNESS,
+        _ => {
+            eprintln!("{usage}");
+            std::process::exit(2);
+        }
+    };
     let num = |k: usize, default: f64| -> f64 {
         args.get(k).map_or(default, |a| {
             a.parse()
-                .unwrap_or_else(|_| panic!("argument {} ({a}) is not a number", k + 1))
+                .unwrap_or_else(|_| panic!("argument {k} ({a}) is not a number\n{usage}"))
         })
     };
     let config = Config {
-        dim: num(0, 2.0) as usize,
-        particles: num(1, 500.0) as usize,
-        phi: num(2, 0.78),
-        stress: Some(num(3, 10.0)),
-        seed: num(8, 1.0) as u64,
+        dim: num(1, 2.0) as usize,
+        particles: num(2, 500.0) as usize,
+        phi: num(3, 0.78),
+        stress: Some(num(4, 10.0)),
+        seed: num(9, 1.0) as u64,
         ..Config::default()
     };
-    let windows = num(4, 12.0) as usize;
-    let window = num(5, 0.05);
-    let spacing = num(6, 0.15);
-    let transient = num(7, 0.5);
+    let plan = Plan {
+        windows: num(5, 10.0) as usize,
+        window: num(6, 0.1),
+        spacing: num(7, 0.2),
+        transient: num(8, 0.5),
+        settle: num(10, 0.0),
+    };
     if config.dim == 2 {
-        compare::<Dim2>(&config, windows, window, spacing, transient);
+        compare::<Dim2>(&config, rows, &plan);
     } else {
-        compare::<Dim3>(&config, windows, window, spacing, transient);
+        compare::<Dim3>(&config, rows, &plan);
     }
 }
 
-fn compare<S: Space>(config: &Config, windows: usize, window: f64, spacing: f64, transient: f64) {
+/// Where the windows are.
+struct Plan {
+    windows: usize,
+    window: f64,
+    spacing: f64,
+    transient: f64,
+    settle: f64,
+}
+
+fn compare<S: Space>(config: &Config, rows: &[Row], plan: &Plan) {
     let stress = config.stress.expect("stress control");
     println!(
-        "{}D N = {}, φ = {}, σ̃ = {stress}, seed {}: {windows} windows of {window} strain, \
-         every {spacing} from strain {transient}",
+        "{}D N = {}, φ = {}, σ̃ = {stress}, seed {}: {} windows of {} strain after {} to settle, \
+         every {} from strain {}",
         S::DIM,
         config.particles,
         config.phi,
-        config.seed
+        config.seed,
+        plan.windows,
+        plan.window,
+        plan.settle,
+        plan.spacing,
+        plan.transient
     );
     let mut base = Simulation::<S>::new(config).expect("initial configuration");
-    shear(&mut base, transient);
-    let mut table = vec![Vec::new(); SCHEMES.len()];
-    for w in 0..windows {
+    shear(&mut base, plan.transient);
+    let mut table = vec![Vec::new(); rows.len()];
+    for w in 0..plan.windows {
         let start = base.strain;
-        let mut line = format!("window {w} (strain {start:.2}):");
-        for (k, scheme) in SCHEMES.iter().enumerate() {
+        let mut line = format!("window {w} (strain {start:.2}), η_r [while settling]:");
+        for (k, row) in rows.iter().enumerate() {
             let mut c = config.clone();
-            (scheme.apply)(&mut c);
+            (row.apply)(&mut c);
             let mut sim = Simulation::<S>::from_parts(
                 &c,
                 base.radii.clone(),
@@ -130,22 +164,26 @@ fn compare<S: Space>(config: &Config, windows: usize, window: f64, spacing: f64,
                 base.memory.clone(),
             )
             .expect("the base run's state");
-            let m = shear(&mut sim, start + window);
+            if plan.settle > 0.0 {
+                let settling = shear(&mut sim, start + plan.settle);
+                line += &format!(" [{:.1}]", settling.viscosity);
+            }
+            let m = shear(&mut sim, start + plan.settle + plan.window);
             line += &format!(" {:.1}", m.viscosity);
             table[k].push(m);
         }
         println!("{line}");
-        shear(&mut base, start + spacing);
+        shear(&mut base, start + plan.spacing);
     }
-    let reference = &table[0];
     println!(
-        "\nscheme | mean η_r | mean frictional fraction | steps/strain | s/strain | \
+        "\nrow | mean η_r | mean frictional fraction | steps/strain | s/strain | \
          paired η_r difference vs the first row (mean ± s.e.)"
     );
-    for (scheme, rows) in SCHEMES.iter().zip(&table) {
-        let n = rows.len() as f64;
-        let mean = |f: &dyn Fn(&Window) -> f64| rows.iter().map(f).sum::<f64>() / n;
-        let d: Vec<f64> = rows
+    let reference = &table[0];
+    for (row, windows) in rows.iter().zip(&table) {
+        let n = windows.len() as f64;
+        let mean = |f: &dyn Fn(&Window) -> f64| windows.iter().map(f).sum::<f64>() / n;
+        let d: Vec<f64> = windows
             .iter()
             .zip(reference)
             .map(|(a, r)| a.viscosity / r.viscosity - 1.0)
@@ -154,11 +192,11 @@ fn compare<S: Space>(config: &Config, windows: usize, window: f64, spacing: f64,
         let se = (d.iter().map(|x| (x - dm).powi(2)).sum::<f64>() / (n - 1.0).max(1.0) / n).sqrt();
         println!(
             "{} | {:.1} | {:.3} | {:.0} | {:.1} | {:+.2} % ± {:.2} %",
-            scheme.name,
+            row.name,
             mean(&|m| m.viscosity),
             mean(&|m| m.frictional),
-            mean(&|m| m.steps as f64) / window,
-            mean(&|m| m.seconds) / window,
+            mean(&|m| m.steps as f64) / plan.window,
+            mean(&|m| m.seconds) / plan.window,
             100.0 * dm,
             100.0 * se
         );
