@@ -177,7 +177,7 @@ fn compare<S: Space>(config: &Config, rows: &[Row], plan: &Plan) {
     }
     println!(
         "\nrow | mean η_r | mean frictional fraction | steps/strain | s/strain | \
-         paired η_r difference vs the first row (mean ± s.e.)"
+         paired η_r difference vs the first row: mean ± s.e. | median"
     );
     let reference = &table[0];
     for (row, windows) in rows.iter().zip(&table) {
@@ -190,15 +190,26 @@ fn compare<S: Space>(config: &Config, rows: &[Row], plan: &Plan) {
             .collect();
         let dm = d.iter().sum::<f64>() / n;
         let se = (d.iter().map(|x| (x - dm).powi(2)).sum::<f64>() / (n - 1.0).max(1.0) / n).sqrt();
+        // A jamming-like event inside a window can part the trajectories there and then; the
+        // median is not carried by such windows.
+        let mut sorted = d.clone();
+        sorted.sort_by(f64::total_cmp);
+        let k = sorted.len() / 2;
+        let median = if sorted.len() % 2 == 1 {
+            sorted[k]
+        } else {
+            0.5 * (sorted[k - 1] + sorted[k])
+        };
         println!(
-            "{} | {:.1} | {:.3} | {:.0} | {:.1} | {:+.2} % ± {:.2} %",
+            "{} | {:.1} | {:.3} | {:.0} | {:.1} | {:+.2} % ± {:.2} % | {:+.2} %",
             row.name,
             mean(&|m| m.viscosity),
             mean(&|m| m.frictional),
             mean(&|m| m.steps as f64) / plan.window,
             mean(&|m| m.seconds) / plan.window,
             100.0 * dm,
-            100.0 * se
+            100.0 * se,
+            100.0 * median
         );
     }
 }
