@@ -268,6 +268,17 @@ pub fn checks(plan: &Plan, results: &[PointResult]) -> Vec<Check> {
                 .collect();
             let skip = pts.len().saturating_sub(JAMMING_FIT_FRACTIONS);
             pts.drain(..skip);
+            // Decided only once the plan's fractions nearest jamming at this stress have run:
+            // three lower ones that happened to finish first would fit φ_J too high.
+            let mut nearest: Vec<f64> = planned
+                .iter()
+                .filter(|p| p.stress == s)
+                .map(|p| p.phi)
+                .collect();
+            nearest.sort_by(f64::total_cmp);
+            nearest.dedup();
+            let nearest = &nearest[nearest.len().saturating_sub(JAMMING_FIT_FRACTIONS)..];
+            let nearest_ran = nearest.iter().all(|&p| at(p, s).is_some());
             let fit = fit_phi_j(&pts);
             let used: Vec<String> = pts.iter().map(|p| p.0.to_string()).collect();
             out.push(Check {
@@ -279,7 +290,7 @@ pub fn checks(plan: &Plan, results: &[PointResult]) -> Vec<Check> {
                 target: format!("{target} ± {tol}"),
                 pass: decide(
                     fit.is_some_and(|f| (f - target).abs() <= tol),
-                    pts.len() >= 3,
+                    pts.len() >= 3 && nearest_ran,
                 ),
             });
         }
@@ -775,6 +786,14 @@ mod tests {
             "{fit:?}"
         );
         assert_eq!(fit.pass, Some(true));
+        // A grid that has not reached the jamming points fits what it has but decides nothing.
+        let partial: Vec<PointResult> = results.into_iter().filter(|r| r.point.phi < 0.8).collect();
+        let fit = checks(&plan, &partial)
+            .into_iter()
+            .find(|c| c.name.starts_with("2D frictionless φ_J^0"))
+            .unwrap();
+        assert!(fit.measured.contains("(φ = 0.76, 0.78, 0.79)"), "{fit:?}");
+        assert_eq!(fit.pass, None, "{fit:?}");
     }
 
     #[test]
