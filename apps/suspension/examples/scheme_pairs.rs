@@ -71,7 +71,7 @@ const STIFFNESS: [Row; 3] = [
 ];
 
 /// What one window of one row measured.
-#[derive(Clone, Copy, Default)]
+#[derive(Clone, Copy)]
 struct Window {
     viscosity: f64,
     frictional: f64,
@@ -94,7 +94,7 @@ fn main() {
     let num = |k: usize, default: f64| -> f64 {
         args.get(k).map_or(default, |a| {
             a.parse()
-                .unwrap_or_else(|_| panic!("argument {k} ({a}) is not a number\n{usage}"))
+                .unwrap_or_else(|_| panic!("argument {} ({a}) is not a number\n{usage}", k + 1))
         })
     };
     let config = Config {
