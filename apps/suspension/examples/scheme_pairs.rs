@@ -10,7 +10,8 @@
 //! - `schemes`: time integration; the reference is the explicit scheme at half its stability
 //!   step. They start from identical states, so `SETTLE` 0 will do.
 //! - `stiffness`: k_n halved and doubled against the default. A new stiffness starts from the
-//!   default's overlaps, far from its own, so give it a `SETTLE` (0.1 strain) to relax.
+//!   default's overlaps, far from its own, so give it a `SETTLE` to relax (0.1 strain leaves
+//!   part of the relaxation in the window, 0.3 less; the pairing weakens as it grows).
 //!
 //! `cargo run --release -p suspension --example scheme_pairs -- SET DIM N PHI STRESS [WINDOWS]
 //! [WINDOW] [SPACING] [TRANSIENT] [SEED] [SETTLE]`, e.g. `... -- schemes 2 500 0.78 10 10 0.1
