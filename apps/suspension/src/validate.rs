@@ -268,8 +268,8 @@ pub fn checks(plan: &Plan, results: &[PointResult]) -> Vec<Check> {
                 .collect();
             let skip = pts.len().saturating_sub(JAMMING_FIT_FRACTIONS);
             pts.drain(..skip);
-            // Decided only once the plan's fractions nearest jamming at this stress have run:
-            // three lower ones that happened to finish first would fit φ_J too high.
+            // Decided only when the fit used the plan's fractions nearest jamming at this
+            // stress: three lower ones that happened to finish first would fit φ_J too high.
             let mut nearest: Vec<f64> = planned
                 .iter()
                 .filter(|p| p.stress == s)
@@ -278,7 +278,7 @@ pub fn checks(plan: &Plan, results: &[PointResult]) -> Vec<Check> {
             nearest.sort_by(f64::total_cmp);
             nearest.dedup();
             let nearest = &nearest[nearest.len().saturating_sub(JAMMING_FIT_FRACTIONS)..];
-            let nearest_ran = nearest.iter().all(|&p| at(p, s).is_some());
+            let nearest_ran = pts.iter().map(|p| p.0).eq(nearest.iter().copied());
             let fit = fit_phi_j(&pts);
             let used: Vec<String> = pts.iter().map(|p| p.0.to_string()).collect();
             out.push(Check {
