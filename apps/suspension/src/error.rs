@@ -67,6 +67,16 @@ pub enum SimError {
     /// Frame I/O failed.
     #[error("frames: {0}")]
     Frames(String),
+    /// A validation record (an earlier `validate.csv`) cannot be taken as finished points.
+    #[error("validation record {path}, line {line}: {message}")]
+    Record {
+        /// The file.
+        path: String,
+        /// The line (1 is the header).
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
 }
 
 impl SimError {

@@ -46,6 +46,12 @@ enum Command {
         /// Only write the reports from the points already finished (runs nothing).
         #[arg(long)]
         report_only: bool,
+        /// The validate.csv of an earlier session of the same plan and model: its points
+        /// count as finished and are not run again (the grid's record in the repository,
+        /// apps/suspension/docs/validate-full/validate.csv, continues the grid on a new
+        /// machine).
+        #[arg(long, value_name = "CSV")]
+        record: Option<PathBuf>,
     },
     /// Continue a killed run from its last checkpoint.
     Resume {
@@ -247,9 +253,10 @@ fn validate(
     fidelity: Option<String>,
     jobs: usize,
     report_only: bool,
+    record: Option<&Path>,
     out: &Path,
 ) -> Result<()> {
-    use suspension::validate::{report_finished, validate, Plan};
+    use suspension::validate::{read_record, report_finished, validate, Plan};
     anyhow::ensure!(jobs >= 1, "--jobs must be at least 1");
     let mut plan = if quick { Plan::quick() } else { Plan::full() };
     if let Some(s) = strain {
@@ -271,16 +278,29 @@ fn validate(
         .enumerate()
         .map(|(k, a)| if k == 0 { "suspension".to_string() } else { a })
         .collect();
+    let record = match record {
+        Some(path) => {
+            let r = read_record(&plan, path)
+                .with_context(|| format!("taking the finished points of {}", path.display()))?;
+            println!(
+                "{} finished points taken from {} (not run again)",
+                r.len(),
+                path.display()
+            );
+            r
+        }
+        None => Vec::new(),
+    };
     let total = plan.points.len();
-    let mut done = 0;
+    let mut done = record.len();
     let command = command.join(" ");
     let (_, checks) = if report_only {
-        let (results, checks) = report_finished(&plan, out, &command)
+        let (results, checks) = report_finished(&plan, out, &command, &record)
             .with_context(|| format!("reporting from {}", out.display()))?;
         println!("{} of {total} points finished", results.len());
         (results, checks)
     } else {
-        validate(&plan, out, &command, jobs, &mut |r| {
+        validate(&plan, out, &command, jobs, &record, &mut |r| {
             done += 1;
             println!(
                 "[{done}/{total}] {}D N={} phi={} stress={}: eta_r = {:.3}, frictional {:.1}%, \
@@ -289,9 +309,9 @@ fn validate(
                 r.point.particles,
                 r.point.phi,
                 r.point.stress,
-                r.summary.viscosity,
-                100.0 * r.summary.frictional_fraction,
-                r.summary.wall_seconds
+                r.measured.viscosity,
+                100.0 * r.measured.frictional_fraction,
+                r.measured.wall_seconds
             );
         })
         .with_context(|| format!("validating into {}", out.display()))?
@@ -323,7 +343,18 @@ fn main() -> Result<()> {
             out,
             jobs,
             report_only,
-        } => return validate(quick, strain, fidelity, jobs, report_only, &out),
+            record,
+        } => {
+            return validate(
+                quick,
+                strain,
+                fidelity,
+                jobs,
+                report_only,
+                record.as_deref(),
+                &out,
+            )
+        }
         Command::Run(a) => {
             let c = build_config(&a)?;
             suspension::run(&c, &a.out, !a.quiet)

@@ -81,17 +81,19 @@ impl Plan {
     /// transient): twice the quick N, 2.7× its strain, 56 points; then the lowest stress
     /// nearer frictionless jamming, 2D φ_A ∈ {0.82, 0.84} and 3D φ ∈ {0.60, 0.62}, for the
     /// φ_J^0 fit (see [`JAMMING_FIT_FRACTIONS`]). Many hours on two cores (N = 2000 and 6
-    /// strains would be about a day): run it across sessions.
+    /// strains would be about a day): run it across sessions, carrying the finished points
+    /// over in the grid's record (see [`read_record`]).
     ///
-    /// The flow curves run 2D and 3D in turn, lowest fraction first, so that a grid stopped
-    /// part-way has whole curves of both dimensions to report.
+    /// The whole 2D grid runs first, lowest fraction first, then the 3D one: the 2D points
+    /// cost about a third of the 3D ones, so the 2D verdicts are all decided early.
     pub fn full() -> Plan {
         let stresses = [0.1, 0.5, 1.0, 2.0, 5.0, 10.0, 50.0];
-        let phis_2d = [0.72, 0.76, 0.78, 0.79];
-        let phis_3d = [0.50, 0.54, 0.56, 0.57];
         let mut points = Vec::new();
-        for (&phi2, &phi3) in phis_2d.iter().zip(&phis_3d) {
-            for (dim, particles, phi) in [(2, 1000, phi2), (3, 500, phi3)] {
+        for (dim, particles, curves, near_jamming) in [
+            (2, 1000, [0.72, 0.76, 0.78, 0.79], [0.82, 0.84]),
+            (3, 500, [0.50, 0.54, 0.56, 0.57], [0.60, 0.62]),
+        ] {
+            for phi in curves {
                 for stress in stresses {
                     points.push(Point {
                         dim,
@@ -101,9 +103,7 @@ impl Plan {
                     });
                 }
             }
-        }
-        for (dim, particles, phis) in [(2, 1000, [0.82, 0.84]), (3, 500, [0.60, 0.62])] {
-            for phi in phis {
+            for phi in near_jamming {
                 points.push(Point {
                     dim,
                     particles,
@@ -147,13 +147,68 @@ pub fn point_dir(out: &Path, p: &Point) -> PathBuf {
     ))
 }
 
+/// What a finished point measured: the columns of `validate.csv`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Measured {
+    /// Relative viscosity past the transient.
+    pub viscosity: f64,
+    /// Mean shear rate past the transient.
+    pub shear_rate: f64,
+    /// Mean fraction of contacts that are frictional.
+    pub frictional_fraction: f64,
+    /// Mean contacts per particle.
+    pub contacts_per_particle: f64,
+    /// Mean of the per-frame mean overlaps.
+    pub mean_overlap: f64,
+    /// Largest overlap in any frame.
+    pub max_overlap: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Strain reached.
+    pub strain: f64,
+    /// Wall time of the step loop over all sessions.
+    pub wall_seconds: f64,
+}
+
+impl From<&RunSummary> for Measured {
+    fn from(m: &RunSummary) -> Measured {
+        Measured {
+            viscosity: m.viscosity,
+            shear_rate: m.mean_shear_rate,
+            frictional_fraction: m.frictional_fraction,
+            contacts_per_particle: m.contacts_per_particle,
+            mean_overlap: m.mean_overlap,
+            max_overlap: m.max_overlap,
+            steps: m.steps,
+            strain: m.strain,
+            wall_seconds: m.wall_seconds,
+        }
+    }
+}
+
+/// Where a finished point's numbers come from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Origin {
+    /// Its run directory, here.
+    Run(PathBuf),
+    /// A row of a validation record written by an earlier session (its run is gone).
+    Record {
+        /// The record file.
+        path: PathBuf,
+        /// Its line.
+        line: usize,
+    },
+}
+
 /// A finished point.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PointResult {
     /// The point.
     pub point: Point,
-    /// Its run summary.
-    pub summary: RunSummary,
+    /// What it measured.
+    pub measured: Measured,
+    /// Where that comes from.
+    pub origin: Origin,
 }
 
 /// Runs, resumes or re-summarises one point.
@@ -164,7 +219,126 @@ pub fn run_point(plan: &Plan, out: &Path, p: &Point) -> Result<PointResult, SimE
         RunStatus::Absent => run(&config, &dir, false)?,
         _ => resume(&dir, false)?,
     };
-    Ok(PointResult { point: *p, summary })
+    Ok(PointResult {
+        point: *p,
+        measured: Measured::from(&summary),
+        origin: Origin::Run(dir),
+    })
+}
+
+/// Reads a validation record, the `validate.csv` of an earlier run of `plan` (the grid's
+/// copy in the repository carries a grid across machines whose run folders are gone).
+/// Every row must be a point of the plan, once, run to the plan's strain; anything else is
+/// an error naming the line, since a row of another plan or model would mix into the
+/// verdicts unseen. The record cannot tell which model wrote it: start a grid over, without
+/// its record, when the model changes.
+pub fn read_record(plan: &Plan, path: &Path) -> Result<Vec<PointResult>, SimError> {
+    let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
+    let bad = |line: usize, message: String| SimError::Record {
+        path: path.display().to_string(),
+        line,
+        message,
+    };
+    let mut lines = text.lines();
+    let header = lines.next().unwrap_or("");
+    if header != CSV_HEADER.trim_end() {
+        return Err(bad(
+            1,
+            format!(
+                "the header is not that of validate.csv (expected `{}`)",
+                CSV_HEADER.trim_end()
+            ),
+        ));
+    }
+    let names: Vec<&str> = header.split(',').collect();
+    let mut out: Vec<PointResult> = Vec::new();
+    for (k, row) in lines.enumerate() {
+        let line = k + 2;
+        if row.trim().is_empty() {
+            continue;
+        }
+        let fields: Vec<&str> = row.split(',').collect();
+        if fields.len() != names.len() {
+            return Err(bad(
+                line,
+                format!("{} fields, the header has {}", fields.len(), names.len()),
+            ));
+        }
+        let num = |i: usize| -> Result<f64, SimError> {
+            fields[i]
+                .trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    bad(
+                        line,
+                        format!(
+                            "column `{}`: `{}` is not a finite number",
+                            names[i], fields[i]
+                        ),
+                    )
+                })
+        };
+        let int = |i: usize| -> Result<u64, SimError> {
+            fields[i].trim().parse::<u64>().map_err(|_| {
+                bad(
+                    line,
+                    format!(
+                        "column `{}`: `{}` is not a whole number",
+                        names[i], fields[i]
+                    ),
+                )
+            })
+        };
+        let point = Point {
+            dim: int(0)? as usize,
+            particles: int(1)? as usize,
+            phi: num(2)?,
+            stress: num(3)?,
+        };
+        if !plan.points.contains(&point) {
+            return Err(bad(
+                line,
+                format!(
+                    "{}D N = {} φ = {} σ̃ = {} is not a point of this plan",
+                    point.dim, point.particles, point.phi, point.stress
+                ),
+            ));
+        }
+        if out.iter().any(|r| r.point == point) {
+            return Err(bad(line, "the point is listed twice".into()));
+        }
+        let measured = Measured {
+            viscosity: num(4)?,
+            shear_rate: num(5)?,
+            frictional_fraction: num(6)?,
+            contacts_per_particle: num(7)?,
+            mean_overlap: num(8)?,
+            max_overlap: num(9)?,
+            steps: int(10)?,
+            strain: num(11)?,
+            wall_seconds: num(12)?,
+        };
+        if (measured.strain - plan.strain).abs() > 1e-9 * plan.strain {
+            return Err(bad(
+                line,
+                format!(
+                    "ran to strain {}, the plan runs {}: not a finished point of this plan",
+                    measured.strain, plan.strain
+                ),
+            ));
+        }
+        out.push(PointResult {
+            point,
+            measured,
+            origin: Origin::Record {
+                path: path.to_path_buf(),
+                line,
+            },
+        });
+    }
+    Ok(out)
 }
 
 /// How many of the highest fractions the φ_J fits use. `η ∝ (1 − φ/φ_J)^-2` is the law
@@ -239,7 +413,7 @@ pub fn checks(plan: &Plan, results: &[PointResult]) -> Vec<Check> {
         let at = |phi: f64, s: f64| {
             here.iter()
                 .find(|r| r.point.phi == phi && r.point.stress == s)
-                .map(|r| &r.summary)
+                .map(|r| &r.measured)
         };
         let (lo, hi) = (stresses[0], stresses[stresses.len() - 1]);
         let planned: Vec<&Point> = plan.points.iter().filter(|p| p.dim == dim).collect();
@@ -298,7 +472,7 @@ pub fn checks(plan: &Plan, results: &[PointResult]) -> Vec<Check> {
         for &phi in &phis {
             let curve: Vec<(f64, f64)> = stresses
                 .iter()
-                .filter_map(|&s| at(phi, s).map(|m| (s, m.mean_shear_rate)))
+                .filter_map(|&s| at(phi, s).map(|m| (s, m.shear_rate)))
                 .collect();
             if curve.len() < 2 {
                 continue;
@@ -367,7 +541,7 @@ contacts_per_particle,mean_overlap,max_overlap,steps,strain,wall_seconds,seconds
 fn csv(results: &[PointResult]) -> String {
     let mut s = String::from(CSV_HEADER);
     for r in results {
-        let m = &r.summary;
+        let m = &r.measured;
         let _ = writeln!(
             s,
             "{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3}",
@@ -376,15 +550,15 @@ fn csv(results: &[PointResult]) -> String {
             r.point.phi,
             r.point.stress,
             m.viscosity,
-            m.mean_shear_rate,
+            m.shear_rate,
             m.frictional_fraction,
             m.contacts_per_particle,
             m.mean_overlap,
             m.max_overlap,
             m.steps,
             m.strain,
-            r.summary.wall_seconds,
-            r.summary.wall_seconds / m.strain.max(1e-300)
+            m.wall_seconds,
+            m.wall_seconds / m.strain.max(1e-300)
         );
     }
     s
@@ -407,12 +581,30 @@ fn markdown(plan: &Plan, results: &[PointResult], checks: &[Check], command: &st
             ""
         }
     );
+    let mut records: Vec<(&Path, usize)> = Vec::new();
+    for r in results {
+        if let Origin::Record { path, .. } = &r.origin {
+            match records.iter_mut().find(|(p, _)| p == path) {
+                Some(e) => e.1 += 1,
+                None => records.push((path, 1)),
+            }
+        }
+    }
+    for (path, count) in records {
+        let _ = writeln!(
+            s,
+            "{count} of these {} points come from the record `{}` (finished in earlier \
+             sessions; their run folders are not here).\n",
+            results.len(),
+            path.display()
+        );
+    }
     s.push_str(
         "| dim | N | φ | σ̃ | η_r | ⟨γ̇⟩ | frictional fraction | contacts/particle | mean \
          overlap | steps | s / strain |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in results {
-        let m = &r.summary;
+        let m = &r.measured;
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {:.2} | {:.3e} | {:.3} | {:.2} | {:.2e} | {} | {:.0} |",
@@ -421,12 +613,12 @@ fn markdown(plan: &Plan, results: &[PointResult], checks: &[Check], command: &st
             r.point.phi,
             r.point.stress,
             m.viscosity,
-            m.mean_shear_rate,
+            m.shear_rate,
             m.frictional_fraction,
             m.contacts_per_particle,
             m.mean_overlap,
             m.steps,
-            r.summary.wall_seconds / m.strain.max(1e-300)
+            m.wall_seconds / m.strain.max(1e-300)
         );
     }
     s.push_str("\n| check | measured | target | verdict |\n|---|---|---|---|\n");
@@ -495,7 +687,7 @@ pub fn plot(results: &[PointResult], path: &Path) -> Result<(), SimError> {
         let xs: Vec<f64> = results.iter().map(|r| r.point.stress).collect();
         let ys: Vec<f64> = results
             .iter()
-            .map(|r| r.summary.viscosity)
+            .map(|r| r.measured.viscosity)
             .filter(|v| finite(*v))
             .collect();
         let (x0, x1) = (
@@ -527,7 +719,7 @@ pub fn plot(results: &[PointResult], path: &Path) -> Result<(), SimError> {
             let c = COLOURS[k % COLOURS.len()];
             let line: Vec<(f64, f64)> = pts
                 .iter()
-                .map(|r| (r.point.stress, r.summary.viscosity))
+                .map(|r| (r.point.stress, r.measured.viscosity))
                 .filter(|p| finite(p.1))
                 .collect();
             chart
@@ -563,7 +755,7 @@ pub fn plot(results: &[PointResult], path: &Path) -> Result<(), SimError> {
             let c = COLOURS[k % COLOURS.len()];
             let line: Vec<(f64, f64)> = pts
                 .iter()
-                .map(|r| (r.point.stress, r.summary.frictional_fraction))
+                .map(|r| (r.point.stress, r.measured.frictional_fraction))
                 .filter(|p| p.1.is_finite())
                 .collect();
             chart
@@ -589,13 +781,16 @@ pub fn plot(results: &[PointResult], path: &Path) -> Result<(), SimError> {
 
 /// Runs the plan into `out` (finished points are kept), `jobs` points at a time, then writes
 /// the CSV, the Markdown report and the plot; partial reports are written after every point,
-/// so an interrupted session still leaves a table. `log` is told about every finished point.
-/// On an error no new point starts; the first error is returned once the running ones end.
+/// so an interrupted session still leaves a table. The points of `record` (see
+/// [`read_record`]) count as finished and are not run. `log` is told about every point that
+/// finishes here. On an error no new point starts; the first error is returned once the
+/// running ones end.
 pub fn validate(
     plan: &Plan,
     out: &Path,
     command: &str,
     jobs: usize,
+    record: &[PointResult],
     log: &mut (dyn FnMut(&PointResult) + Send),
 ) -> Result<(Vec<PointResult>, Vec<Check>), SimError> {
     std::fs::create_dir_all(out).map_err(|e| SimError::io(out, e))?;
@@ -605,23 +800,25 @@ pub fn validate(
         log: &'a mut (dyn FnMut(&PointResult) + Send),
     }
     let n = plan.points.len();
+    let recorded = |p: &Point| record.iter().find(|r| r.point == *p).cloned();
+    let results: Vec<Option<PointResult>> = plan.points.iter().map(recorded).collect();
+    let to_run: Vec<usize> = (0..n).filter(|&k| results[k].is_none()).collect();
     let next = AtomicUsize::new(0);
     let shared = Mutex::new(Shared {
-        results: vec![None; n],
+        results,
         failed: None,
         log,
     });
     let lock = || shared.lock().unwrap_or_else(|e| e.into_inner());
     std::thread::scope(|scope| {
-        for _ in 0..jobs.clamp(1, n.max(1)) {
+        for _ in 0..jobs.clamp(1, to_run.len().max(1)) {
             scope.spawn(|| loop {
                 if lock().failed.is_some() {
                     break;
                 }
-                let k = next.fetch_add(1, Ordering::SeqCst);
-                if k >= n {
+                let Some(&k) = to_run.get(next.fetch_add(1, Ordering::SeqCst)) else {
                     break;
-                }
+                };
                 let r = run_point(plan, out, &plan.points[k]);
                 let mut g = lock();
                 match r {
@@ -649,14 +846,16 @@ pub fn validate(
     Ok((results, c))
 }
 
-/// Writes the reports from the points of the plan that have finished, running nothing (a
-/// table while the grid is still running elsewhere, or from a copy of its folder).
+/// Writes the reports from the points of the plan that have finished, here or in `record`,
+/// running nothing (a table while the grid is still running elsewhere, or from a copy of
+/// its folder).
 pub fn report_finished(
     plan: &Plan,
     out: &Path,
     command: &str,
+    record: &[PointResult],
 ) -> Result<(Vec<PointResult>, Vec<Check>), SimError> {
-    if !out.join("runs").is_dir() {
+    if !out.join("runs").is_dir() && record.is_empty() {
         return Err(SimError::RunDir {
             path: out.display().to_string(),
             message: "holds no state points (no runs/ folder): nothing to report; \
@@ -664,9 +863,12 @@ pub fn report_finished(
                 .into(),
         });
     }
+    std::fs::create_dir_all(out).map_err(|e| SimError::io(out, e))?;
     let mut results = Vec::new();
     for p in &plan.points {
-        if run_status(&point_dir(out, p))? == RunStatus::Finished {
+        if let Some(r) = record.iter().find(|r| r.point == *p) {
+            results.push(r.clone());
+        } else if run_status(&point_dir(out, p))? == RunStatus::Finished {
             results.push(run_point(plan, out, p)?);
         }
     }
@@ -713,12 +915,12 @@ mod tests {
                 phi,
                 stress,
             },
-            summary: RunSummary {
-                finished: true,
-                mean_shear_rate: rate,
+            measured: Measured {
+                shear_rate: rate,
                 viscosity: stress / rate,
-                ..RunSummary::default()
+                ..Measured::default()
             },
+            origin: Origin::Run(PathBuf::new()),
         }
     }
 
@@ -772,8 +974,8 @@ mod tests {
                     0.5 * law(phi)
                 };
                 let mut r = fake(2, phi, 0.1, 1.0);
-                r.summary.viscosity = eta;
-                r.summary.mean_shear_rate = 0.1 / eta;
+                r.measured.viscosity = eta;
+                r.measured.shear_rate = 0.1 / eta;
                 r
             })
             .collect();

@@ -1,9 +1,12 @@
 //! `suspension validate` as a library call: points run in parallel come back in plan order,
-//! the reports list every point in grid order, and a second call re-summarises the finished
-//! points without running them again.
+//! the reports list every point in grid order, a second call re-summarises the finished
+//! points without running them again, and a record of an earlier session carries its
+//! finished points to a new folder.
 
 use std::fs;
-use suspension::validate::{point_dir, validate, Plan, Point};
+use suspension::validate::{
+    point_dir, read_record, report_finished, validate, Origin, Plan, Point,
+};
 use suspension::Fidelity;
 
 fn tiny_plan() -> Plan {
@@ -31,14 +34,15 @@ fn parallel_points_land_in_plan_order_and_a_rerun_only_resummarises() {
     let _ = fs::remove_dir_all(&out);
     let plan = tiny_plan();
     let mut seen = Vec::new();
-    let (results, checks) = validate(&plan, &out, "test", 2, &mut |r| seen.push(r.point)).unwrap();
+    let (results, checks) =
+        validate(&plan, &out, "test", 2, &[], &mut |r| seen.push(r.point)).unwrap();
     assert_eq!(seen.len(), 3);
     let order: Vec<Point> = results.iter().map(|r| r.point).collect();
     assert_eq!(
         order, plan.points,
         "results follow the plan, not the finishing order"
     );
-    assert!(results.iter().all(|r| r.summary.finished));
+    assert!(results.iter().all(|r| r.measured.strain >= plan.strain));
     assert!(!checks.is_empty());
     let csv = fs::read_to_string(out.join("validate.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 3, "{csv}");
@@ -52,12 +56,12 @@ fn parallel_points_land_in_plan_order_and_a_rerun_only_resummarises() {
     assert!(point_dir(&out, &plan.points[1])
         .join(suspension::output::RUN_TOML)
         .exists());
-    let (again, _) = validate(&plan, &out, "test", 1, &mut |_| {}).unwrap();
+    let (again, _) = validate(&plan, &out, "test", 1, &[], &mut |_| {}).unwrap();
     for (a, b) in results.iter().zip(&again) {
-        assert_eq!(a.summary.viscosity, b.summary.viscosity);
-        assert_eq!(a.summary.steps, b.summary.steps);
+        assert_eq!(a.measured.viscosity, b.measured.viscosity);
+        assert_eq!(a.measured.steps, b.measured.steps);
         assert_eq!(
-            a.summary.wall_seconds, b.summary.wall_seconds,
+            a.measured.wall_seconds, b.measured.wall_seconds,
             "{:?}",
             a.point
         );
@@ -89,10 +93,10 @@ fn a_partial_grid_reports_what_it_has_and_decides_nothing_on_a_cut_curve() {
         ..plan.clone()
     };
     // Before anything has run there is nothing to report, and the error says so.
-    let e = suspension::validate::report_finished(&plan, &out, "test").unwrap_err();
+    let e = report_finished(&plan, &out, "test", &[]).unwrap_err();
     assert!(e.to_string().contains("no state points"), "{e}");
-    validate(&ran, &out, "test", 2, &mut |_| {}).unwrap();
-    let (results, checks) = suspension::validate::report_finished(&plan, &out, "test").unwrap();
+    validate(&ran, &out, "test", 2, &[], &mut |_| {}).unwrap();
+    let (results, checks) = report_finished(&plan, &out, "test", &[]).unwrap();
     assert_eq!(results.len(), 7, "the unrun point is not run by a report");
     assert!(!point_dir(&out, &plan.points[7]).exists());
     let cut = checks
@@ -117,26 +121,23 @@ fn a_partial_grid_reports_what_it_has_and_decides_nothing_on_a_cut_curve() {
 }
 
 #[test]
-fn the_full_plan_alternates_dimensions_and_covers_the_grid_once() {
+fn the_full_plan_runs_2d_whole_then_3d_and_covers_the_grid_once() {
     let plan = Plan::full();
     assert_eq!(plan.points.len(), 60);
-    // 8 flow curves of 7 stresses, 2D and 3D in turn ...
-    let (curves, jamming) = plan.points.split_at(56);
-    let dims: Vec<usize> = curves.chunks(7).map(|c| c[0].dim).collect();
-    assert_eq!(dims, [2, 3, 2, 3, 2, 3, 2, 3]);
-    assert!(curves
-        .chunks(7)
-        .all(|c| c.iter().all(|p| p.dim == c[0].dim && p.phi == c[0].phi)));
-    // ... then the lowest stress nearer jamming than any flow curve, two fractions each.
-    for dim in [2, 3] {
-        let top = curves
-            .iter()
-            .filter(|p| p.dim == dim)
-            .map(|p| p.phi)
-            .fold(0.0, f64::max);
-        let near: Vec<_> = jamming.iter().filter(|p| p.dim == dim).collect();
-        assert_eq!(near.len(), 2);
-        assert!(near.iter().all(|p| p.phi > top && p.stress == 0.1));
+    let split = plan.points.iter().position(|p| p.dim == 3).unwrap();
+    assert_eq!(split, 30, "the 30 points of 2D come first");
+    for grid in [&plan.points[..split], &plan.points[split..]] {
+        // Four flow curves of 7 stresses, lowest fraction first ...
+        let (curves, jamming) = grid.split_at(28);
+        assert!(grid.iter().all(|p| p.dim == grid[0].dim));
+        assert!(curves
+            .chunks(7)
+            .all(|c| c.iter().all(|p| p.phi == c[0].phi)));
+        assert!(curves.windows(2).all(|w| w[0].phi <= w[1].phi));
+        // ... then the lowest stress nearer jamming than any flow curve, two fractions.
+        let top = curves.iter().map(|p| p.phi).fold(0.0, f64::max);
+        assert_eq!(jamming.len(), 2);
+        assert!(jamming.iter().all(|p| p.phi > top && p.stress == 0.1));
     }
     let mut keys: Vec<String> = plan
         .points
@@ -146,4 +147,120 @@ fn the_full_plan_alternates_dimensions_and_covers_the_grid_once() {
     keys.sort();
     keys.dedup();
     assert_eq!(keys.len(), 60);
+}
+
+#[test]
+fn a_record_carries_finished_points_to_a_new_folder_and_only_the_rest_run() {
+    let base = std::env::temp_dir().join(format!("suspension-record-{}", std::process::id()));
+    let _ = fs::remove_dir_all(&base);
+    let (first, second) = (base.join("first"), base.join("second"));
+    let plan = tiny_plan();
+    let (ran, _) = validate(&plan, &first, "test", 2, &[], &mut |_| {}).unwrap();
+    // The record of the first folder, less its σ̃ = 5 row, in a folder with no runs.
+    let csv = fs::read_to_string(first.join("validate.csv")).unwrap();
+    let kept: Vec<&str> = csv
+        .lines()
+        .filter(|l| l.split(',').nth(3) != Some("5"))
+        .collect();
+    assert_eq!(kept.len(), 1 + 2);
+    let path = base.join("record.csv");
+    fs::write(&path, kept.join("\n") + "\n").unwrap();
+    let record = read_record(&plan, &path).unwrap();
+    assert_eq!(record.len(), 2);
+    for r in &record {
+        let run = ran.iter().find(|x| x.point == r.point).unwrap();
+        assert_eq!(
+            r.measured.viscosity, run.measured.viscosity,
+            "exact round trip"
+        );
+        assert_eq!(r.measured.shear_rate, run.measured.shear_rate);
+        assert_eq!(r.measured.steps, run.measured.steps);
+        assert!(matches!(r.origin, Origin::Record { .. }));
+    }
+    let mut ran_here = Vec::new();
+    let (results, _) = validate(&plan, &second, "test", 2, &record, &mut |r| {
+        ran_here.push(r.point)
+    })
+    .unwrap();
+    assert_eq!(
+        ran_here,
+        [plan.points[1]],
+        "only the point missing from the record runs"
+    );
+    assert!(!point_dir(&second, &plan.points[0]).exists());
+    assert_eq!(results.len(), 3);
+    for (a, b) in results.iter().zip(&ran) {
+        assert_eq!(a.measured.viscosity, b.measured.viscosity, "{:?}", a.point);
+    }
+    let md = fs::read_to_string(second.join("validate.md")).unwrap();
+    assert!(
+        md.contains("2 of these 3 points come from the record"),
+        "{md}"
+    );
+    // The new folder's CSV is a whole record again: the grid carries on from it.
+    let again = read_record(&plan, &second.join("validate.csv")).unwrap();
+    assert_eq!(again.len(), 3);
+    // A report from the record alone needs no runs folder.
+    let (reported, _) = report_finished(&plan, &base.join("third"), "test", &record).unwrap();
+    assert_eq!(reported.len(), 2);
+    fs::remove_dir_all(&base).unwrap();
+}
+
+#[test]
+fn a_record_that_is_not_of_this_plan_is_refused_with_its_line() {
+    let base = std::env::temp_dir().join(format!("suspension-badrecord-{}", std::process::id()));
+    fs::create_dir_all(&base).unwrap();
+    let plan = tiny_plan();
+    let header = "dim,particles,phi,stress,viscosity,shear_rate,frictional_fraction,\
+contacts_per_particle,mean_overlap,max_overlap,steps,strain,wall_seconds,seconds_per_strain";
+    let row = |stress: &str, strain: &str| {
+        format!("2,30,0.7,{stress},10,0.05,0.1,1.5,0.01,0.05,100,{strain},1.000,20.000")
+    };
+    let cases = [
+        (
+            format!("{}\n", header.replace("viscosity", "eta")),
+            1,
+            "header",
+        ),
+        (format!("{header}\n{}\n", row("0.5", "0.05")), 0, ""),
+        (
+            format!("{header}\n{}\n{}\n", row("0.5", "0.05"), row("2", "0.05")),
+            3,
+            "not a point of this plan",
+        ),
+        (
+            format!("{header}\n{}\n{}\n", row("1", "0.05"), row("1", "0.05")),
+            3,
+            "twice",
+        ),
+        (
+            format!("{header}\n{}\n", row("5", "0.04")),
+            2,
+            "strain 0.04",
+        ),
+        (
+            format!("{header}\n{}\n", row("5", "0.05").replace(",10,", ",ten,")),
+            2,
+            "`viscosity`: `ten`",
+        ),
+        (
+            format!("{header}\n{}\n", row("5", "0.05") + ",7"),
+            2,
+            "15 fields",
+        ),
+    ];
+    for (k, (text, line, says)) in cases.iter().enumerate() {
+        let path = base.join(format!("case{k}.csv"));
+        fs::write(&path, text).unwrap();
+        match read_record(&plan, &path) {
+            Ok(r) => assert_eq!((*line, r.len()), (0, 1), "case {k} should fail"),
+            Err(e) => {
+                let msg = e.to_string();
+                assert!(*line > 0, "case {k}: {msg}");
+                assert!(msg.contains(&format!("line {line}:")), "case {k}: {msg}");
+                assert!(msg.contains(says), "case {k}: {msg}");
+            }
+        }
+    }
+    fs::remove_dir_all(&base).unwrap();
 }
