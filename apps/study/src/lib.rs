@@ -6,6 +6,7 @@ pub mod analysis;
 pub mod boundary;
 pub mod convert;
 pub mod network;
+pub mod paired;
 pub mod plot;
 pub mod presets;
 pub mod report;

@@ -117,6 +117,21 @@ struct TradeoffArgs {
     /// Only these variants (names as in the table; the reference is always run).
     #[arg(long, value_delimiter = ',')]
     only: Vec<String>,
+    /// Instead of one run per variant, compare them from WINDOWS states of one reference run
+    /// (paired windows: the resolved measurement in the thickened, chaotic state; `--strain`
+    /// is then not used). Writes paired-windows.csv and paired.md.
+    #[arg(long, value_name = "WINDOWS")]
+    paired: Option<usize>,
+    /// Paired: strain measured per window.
+    #[arg(long, default_value_t = 0.1)]
+    window: f64,
+    /// Paired: strain of the reference run between window starts.
+    #[arg(long, default_value_t = 0.2)]
+    spacing: f64,
+    /// Paired: strain each variant shears from the shared state before its window (a
+    /// different stiffness or fidelity relaxes from the reference's state meanwhile).
+    #[arg(long, default_value_t = 0.1)]
+    settle: f64,
     /// Output folder.
     #[arg(long, default_value = "study-tradeoff")]
     out: PathBuf,
@@ -606,6 +621,30 @@ fn tradeoff(a: &TradeoffArgs) -> Result<()> {
         transient: a.transient,
         seed: a.seed,
     };
+    if let Some(count) = a.paired {
+        let windows = study::paired::Windows {
+            count,
+            window: a.window,
+            spacing: a.spacing,
+            settle: a.settle,
+        };
+        eprintln!(
+            "tradeoff, paired: {} variants × {count} windows × {} stresses, into {}",
+            variants.len(),
+            scene.stresses.len(),
+            a.out.display()
+        );
+        let rows = study::paired::run_paired(&scene, &variants, &windows, &a.out, &mut |line| {
+            eprintln!("  {line}")
+        })
+        .map_err(|e| anyhow::anyhow!(e))?;
+        println!(
+            "tradeoff, paired: {} window rows in {}",
+            rows.len(),
+            a.out.join("paired.md").display()
+        );
+        return Ok(());
+    }
     eprintln!(
         "tradeoff: {} variants × {} stresses, one run at a time, into {}",
         variants.len(),
