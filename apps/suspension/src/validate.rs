@@ -2,7 +2,8 @@
 //!
 //! Runs a grid of state points `(dim, φ, σ̃)`, each into its own run directory under
 //! `OUT/runs/` (a finished point is kept and only re-summarised, an interrupted one resumed:
-//! the command is resumable across sessions), then writes
+//! the command is resumable across sessions; the points of an earlier session's
+//! `validate.csv`, its record, count as finished where the run folders are gone), then writes
 //! ```text
 //! OUT/validate.csv    one row per state point (η_r, γ̇, frictional fraction, cost)
 //! OUT/validate.md     the table, the derived quantities (φ_J fits, thickening, DST test,
