@@ -654,14 +654,42 @@ fn ensure_font() {
     });
 }
 
-const COLOURS: [RGBColor; 6] = [
+/// One colour per series of the full grid (8 flow curves and 4 jamming points); 3D points are
+/// drawn as triangles, 2D as discs, so the dimension reads even where colours are close.
+const COLOURS: [RGBColor; 12] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
     RGBColor(214, 39, 40),
     RGBColor(148, 103, 189),
     RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+    RGBColor(0, 0, 128),
+    RGBColor(128, 64, 0),
 ];
+
+/// Draws the markers of one series: discs in 2D, triangles in 3D.
+fn markers<DB: DrawingBackend, X: Ranged<ValueType = f64>, Y: Ranged<ValueType = f64>>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
+    points: &[(f64, f64)],
+    dim: usize,
+    colour: RGBColor,
+) -> Result<(), String> {
+    let style = colour.filled();
+    let drawn = if dim == 3 {
+        chart
+            .draw_series(points.iter().map(|&p| TriangleMarker::new(p, 6, style)))
+            .map(|_| ())
+    } else {
+        chart
+            .draw_series(points.iter().map(|&p| Circle::new(p, 4, style)))
+            .map(|_| ())
+    };
+    drawn.map_err(|e| e.to_string())
+}
 
 /// Draws η_r(σ̃) (log-log) and the frictional fraction (log σ̃) per (dim, φ) into a PNG.
 pub fn plot(results: &[PointResult], path: &Path) -> Result<(), SimError> {
@@ -716,7 +744,7 @@ pub fn plot(results: &[PointResult], path: &Path) -> Result<(), SimError> {
             .y_desc("η_r")
             .draw()
             .map_err(|e| draw_err(e.to_string()))?;
-        for (k, (name, pts)) in series.iter().enumerate() {
+        for (k, (_, pts)) in series.iter().enumerate() {
             let c = COLOURS[k % COLOURS.len()];
             let line: Vec<(f64, f64)> = pts
                 .iter()
@@ -725,20 +753,9 @@ pub fn plot(results: &[PointResult], path: &Path) -> Result<(), SimError> {
                 .collect();
             chart
                 .draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))
-                .map_err(|e| draw_err(e.to_string()))?
-                .label(name.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c));
-            chart
-                .draw_series(line.iter().map(|&p| Circle::new(p, 4, c.filled())))
                 .map_err(|e| draw_err(e.to_string()))?;
+            markers(&mut chart, &line, pts[0].point.dim, c).map_err(draw_err)?;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperLeft)
-            .draw()
-            .map_err(|e| draw_err(e.to_string()))?;
         let mut chart = ChartBuilder::on(&right)
             .caption("frictional contacts / contacts", ("sans-serif", 20))
             .margin(12)
@@ -752,7 +769,7 @@ pub fn plot(results: &[PointResult], path: &Path) -> Result<(), SimError> {
             .y_desc("fraction")
             .draw()
             .map_err(|e| draw_err(e.to_string()))?;
-        for (k, (_, pts)) in series.iter().enumerate() {
+        for (k, (name, pts)) in series.iter().enumerate() {
             let c = COLOURS[k % COLOURS.len()];
             let line: Vec<(f64, f64)> = pts
                 .iter()
@@ -761,11 +778,20 @@ pub fn plot(results: &[PointResult], path: &Path) -> Result<(), SimError> {
                 .collect();
             chart
                 .draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))
-                .map_err(|e| draw_err(e.to_string()))?;
-            chart
-                .draw_series(line.iter().map(|&p| Circle::new(p, 4, c.filled())))
-                .map_err(|e| draw_err(e.to_string()))?;
+                .map_err(|e| draw_err(e.to_string()))?
+                .label(name.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c));
+            markers(&mut chart, &line, pts[0].point.dim, c).map_err(draw_err)?;
         }
+        // The legend goes where this panel is empty (few frictional contacts at low stress):
+        // on the viscosity panel it would hide the jamming points.
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperLeft)
+            .draw()
+            .map_err(|e| draw_err(e.to_string()))?;
         root.present().map_err(|e| draw_err(e.to_string()))?;
     }
     let mut bytes = Vec::new();
