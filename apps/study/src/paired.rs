@@ -10,9 +10,10 @@
 //! take to part, the variants see the same particles, so the window-by-window differences
 //! from the reference measure the settings, not the chaos.
 //!
-//! Layout: `DIR/paired-windows.csv` (one row per stress, window and variant, rewritten after
-//! every window: a killed run resumes at its first missing window, re-shearing the
-//! deterministic reference run to reach it), `DIR/paired.md` (the paired differences).
+//! Layout: `DIR/paired-windows.csv` (one row per stress, window and variant) and
+//! `DIR/paired.md` (the paired differences), both rewritten after every window: a killed run
+//! resumes at its first missing window, re-shearing the deterministic reference run to reach
+//! it.
 
 use crate::analysis::{analyse_frame, AnalysisOptions};
 use crate::tradeoff::{variant_config, Scene, Variant, REFERENCE};
@@ -90,6 +91,7 @@ pub fn run_paired(
     }
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     let csv_path = out.join(CSV_FILE);
+    let md_path = out.join("paired.md");
     let mut rows = if csv_path.exists() {
         read_rows(&csv_path)?
     } else {
@@ -117,8 +119,13 @@ pub fn run_paired(
             }
             log(&line);
             rows_so_far.extend(new);
-            crate::network::write_atomic(&csv_path, rows_csv(rows_so_far).as_bytes())
-                .map_err(|e| format!("cannot write {}: {e}", csv_path.display()))
+            // Both rewritten after every window: a run stopped part-way has its table so far.
+            let md = report(scene, windows, variants, rows_so_far);
+            for (path, text) in [(&csv_path, rows_csv(rows_so_far)), (&md_path, md)] {
+                crate::network::write_atomic(path, text.as_bytes())
+                    .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+            }
+            Ok(())
         };
         if scene.dim == 2 {
             paired_at::<Dim2>(
@@ -143,7 +150,6 @@ pub fn run_paired(
         }
     }
     let md = report(scene, windows, variants, &rows);
-    let md_path = out.join("paired.md");
     crate::network::write_atomic(&md_path, md.as_bytes())
         .map_err(|e| format!("cannot write {}: {e}", md_path.display()))?;
     Ok(rows)
