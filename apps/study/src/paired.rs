@@ -182,18 +182,7 @@ fn paired_at<S: Space>(
         let mut new = Vec::new();
         for v in todo {
             let config = variant_config(scene, stress, v)?;
-            let mut sim = Simulation::<S>::from_parts(
-                &config,
-                base.radii.clone(),
-                base.positions.clone(),
-                Some(base.orientations.clone()),
-                base.box0,
-                base.strain,
-                base.time,
-                base.step,
-                base.memory.clone(),
-            )
-            .map_err(fail)?;
+            let mut sim = base.branch(&config).map_err(fail)?;
             new.push(measure(
                 &mut sim, scene, stress, w, start, &v.name, windows,
             )?);

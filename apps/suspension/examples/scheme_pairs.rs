@@ -153,18 +153,7 @@ fn compare<S: Space>(config: &Config, rows: &[Row], plan: &Plan) {
         for (k, row) in rows.iter().enumerate() {
             let mut c = config.clone();
             (row.apply)(&mut c);
-            let mut sim = Simulation::<S>::from_parts(
-                &c,
-                base.radii.clone(),
-                base.positions.clone(),
-                Some(base.orientations.clone()),
-                base.box0,
-                base.strain,
-                base.time,
-                base.step,
-                base.memory.clone(),
-            )
-            .expect("the base run's state");
+            let mut sim = base.branch(&c).expect("the base run's state");
             if plan.settle > 0.0 {
                 let settling = shear(&mut sim, start + plan.settle);
                 line += &format!(" [{:.1}]", settling.viscosity);

@@ -338,6 +338,25 @@ impl<S: Space> Simulation<S> {
         }
     }
 
+    /// A simulation of `config` from this one's state (particles, box, strain, time, step
+    /// count and contact memory): compares settings from the same state. Its solver starts
+    /// afresh (zero initial guesses, an explicit first spring step), so a branch with this
+    /// configuration follows the origin closely, not bit for bit; every branch of one state
+    /// starts alike, which is what a comparison needs (a checkpoint, not a branch, resumes).
+    pub fn branch(&self, config: &Config) -> Result<Self, SimError> {
+        Self::from_parts(
+            config,
+            self.radii.clone(),
+            self.positions.clone(),
+            Some(self.orientations.clone()),
+            self.box0,
+            self.strain,
+            self.time,
+            self.step,
+            self.memory.clone(),
+        )
+    }
+
     /// A simulation from explicit state (checkpoints, tests).
     #[allow(clippy::too_many_arguments)]
     pub fn from_parts(

@@ -528,3 +528,42 @@ fn implicit_springs_relax_a_pressed_pair_by_backward_euler_beyond_the_explicit_b
         "steps reached {longest:e}, explicit Euler is unstable beyond {explicit_limit:e}"
     );
 }
+
+#[test]
+fn a_branch_with_the_same_config_follows_its_origin_and_a_softer_one_departs() {
+    let c = cfg(2, 40, 0.75, 5.0);
+    let mut a = Simulation::<Dim2>::new(&c).unwrap();
+    steps(&mut a, 30, |_| {});
+    let mut same = a.branch(&c).unwrap();
+    let mut softer = a
+        .branch(&Config {
+            kn_per_stress: 0.5 * c.kn_per_stress,
+            ..c.clone()
+        })
+        .unwrap();
+    assert_eq!(same.positions, a.positions);
+    assert_eq!(
+        same.memory.len(),
+        a.memory.len(),
+        "the contact memory comes along"
+    );
+    steps(&mut a, 30, |_| {});
+    steps(&mut same, 30, |_| {});
+    steps(&mut softer, 30, |_| {});
+    // The branch's solver starts afresh, so it follows to rounding, not bit for bit.
+    let apart = |b: &Simulation<Dim2>| {
+        b.positions
+            .iter()
+            .zip(&a.positions)
+            .map(|(p, q)| (*p - *q).norm())
+            .fold(0.0, f64::max)
+    };
+    assert!(apart(&same) < 1e-4, "{}", apart(&same));
+    assert_eq!(same.step, a.step);
+    assert!(
+        apart(&softer) > 10.0 * apart(&same),
+        "{} vs {}",
+        apart(&softer),
+        apart(&same)
+    );
+}
