@@ -123,14 +123,14 @@ struct TradeoffArgs {
     #[arg(long, value_name = "WINDOWS")]
     paired: Option<usize>,
     /// Paired: strain measured per window.
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = 0.1, requires = "paired")]
     window: f64,
     /// Paired: strain of the reference run between window starts.
-    #[arg(long, default_value_t = 0.2)]
+    #[arg(long, default_value_t = 0.2, requires = "paired")]
     spacing: f64,
     /// Paired: strain each variant shears from the shared state before its window (a
     /// different stiffness or fidelity relaxes from the reference's state meanwhile).
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = 0.1, requires = "paired")]
     settle: f64,
     /// Output folder.
     #[arg(long, default_value = "study-tradeoff")]
