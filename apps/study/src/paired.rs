@@ -13,7 +13,7 @@
 //! Layout: `DIR/paired-windows.csv` (one row per stress, window and variant) and
 //! `DIR/paired.md` (the paired differences), both rewritten after every window: a killed run
 //! resumes at its first missing window, re-shearing the deterministic reference run to reach
-//! it.
+//! it; `DIR/paired-settings.txt` keeps windows of other settings from mixing in.
 
 use crate::analysis::{analyse_frame, AnalysisOptions};
 use crate::tradeoff::{variant_config, Scene, Variant, REFERENCE};
@@ -90,6 +90,34 @@ pub fn run_paired(
         ));
     }
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    // The windows on disk are reused only under the settings that made them (more windows,
+    // stresses or variants may be added: they start from the same states).
+    let settings = format!(
+        "{}D N={} phi={} seed={} transient={} frame_every={} window={} spacing={} settle={}\n",
+        scene.dim,
+        scene.particles,
+        scene.phi,
+        scene.seed,
+        scene.transient,
+        scene.frame_every,
+        windows.window,
+        windows.spacing,
+        windows.settle
+    );
+    let settings_path = out.join("paired-settings.txt");
+    match std::fs::read_to_string(&settings_path) {
+        Ok(old) if old != settings => {
+            return Err(format!(
+                "{} holds windows of other settings ({}), not {}: choose another folder",
+                out.display(),
+                old.trim(),
+                settings.trim()
+            ))
+        }
+        Ok(_) => {}
+        Err(_) => crate::network::write_atomic(&settings_path, settings.as_bytes())
+            .map_err(|e| format!("cannot write {}: {e}", settings_path.display()))?,
+    }
     let csv_path = out.join(CSV_FILE);
     let md_path = out.join("paired.md");
     let mut rows = if csv_path.exists() {
@@ -529,6 +557,16 @@ mod tests {
                 (b.eta_r, b.tau1_per_n, b.steps)
             );
         }
+        // Other settings in the same folder are refused, not mixed in.
+        let other = Windows {
+            settle: 0.0,
+            ..windows.clone()
+        };
+        let e = run_paired(&scene, &variants, &other, dir.path(), &mut |_| {}).unwrap_err();
+        assert!(
+            e.contains("other settings") && e.contains("settle=0.02"),
+            "{e}"
+        );
         // A damaged file is refused with its line, not overwritten.
         std::fs::write(&csv_path, format!("{HEADER}\n1,0,0.02,x,abc,0,2,10,0.1\n")).unwrap();
         let e = run_paired(&scene, &variants, &windows, dir.path(), &mut |_| {}).unwrap_err();
