@@ -15,8 +15,11 @@
 //! resumes at its first missing window, re-shearing the deterministic reference run to reach
 //! it; `DIR/paired-settings.txt` keeps windows of other settings from mixing in.
 
-use crate::analysis::{analyse_frame, AnalysisOptions};
+use crate::analysis::library_options;
+use crate::convert::frame_graph;
+use crate::stats::Stat;
 use crate::tradeoff::{variant_config, Scene, Variant, REFERENCE};
+use graph_persistence::{persistence, Boundary};
 use std::fmt::Write as _;
 use std::path::Path;
 use suspension::{Dim2, Dim3, Simulation, Space};
@@ -61,7 +64,8 @@ const CSV_FILE: &str = "paired-windows.csv";
 const HEADER: &str = "stress,window,start_strain,variant,eta_r,tau1_per_n,frames,steps,seconds";
 
 /// Runs the paired windows of every stress (resuming from `DIR/paired-windows.csv`), writing
-/// the CSV after every window and `paired.md` at the end. `log` gets one line per window.
+/// the CSV and `paired.md` after every window (and the table once more at the end, for a
+/// rerun that had nothing left to run). `log` gets one line per window.
 pub fn run_paired(
     scene: &Scene,
     variants: &[Variant],
@@ -115,8 +119,11 @@ pub fn run_paired(
             ))
         }
         Ok(_) => {}
-        Err(_) => crate::network::write_atomic(&settings_path, settings.as_bytes())
-            .map_err(|e| format!("cannot write {}: {e}", settings_path.display()))?,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            crate::network::write_atomic(&settings_path, settings.as_bytes())
+                .map_err(|e| format!("cannot write {}: {e}", settings_path.display()))?
+        }
+        Err(e) => return Err(format!("cannot read {}: {e}", settings_path.display())),
     }
     let csv_path = out.join(CSV_FILE);
     let md_path = out.join("paired.md");
@@ -155,27 +162,20 @@ pub fn run_paired(
             }
             Ok(())
         };
-        if scene.dim == 2 {
-            paired_at::<Dim2>(
-                scene,
-                stress,
-                &base,
-                variants,
-                windows,
-                &mut rows,
-                &mut on_window,
-            )?;
+        let paired_at_dim = if scene.dim == 2 {
+            paired_at::<Dim2>
         } else {
-            paired_at::<Dim3>(
-                scene,
-                stress,
-                &base,
-                variants,
-                windows,
-                &mut rows,
-                &mut on_window,
-            )?;
-        }
+            paired_at::<Dim3>
+        };
+        paired_at_dim(
+            scene,
+            stress,
+            &base,
+            variants,
+            windows,
+            &mut rows,
+            &mut on_window,
+        )?;
     }
     let md = report(scene, windows, variants, &rows);
     crate::network::write_atomic(&md_path, md.as_bytes())
@@ -249,15 +249,11 @@ fn measure<S: Space>(
     let particles = sim.radii.len().max(1) as f64;
     shear(sim, g0 + windows.window, scene.frame_every, &mut |s| {
         let t = std::time::Instant::now();
-        let frame = s.frame();
-        let result = analyse_frame(taus.len(), &frame, &AnalysisOptions::default())
+        // Only the periodic quotient is compared, so only it is computed.
+        let (graph, _) = frame_graph(&s.frame()).map_err(|e| e.to_string())?;
+        let p = persistence(&graph, &library_options(Boundary::Periodic, false))
             .map_err(|e| e.to_string())?;
-        let periodic = result
-            .results
-            .iter()
-            .find(|b| b.boundary == "periodic")
-            .ok_or("the analysis has no periodic convention")?;
-        taus.push(periodic.tau1 / particles);
+        taus.push(p.total_persistence(1) / particles);
         analysing += t.elapsed();
         Ok(())
     })?;
@@ -368,12 +364,11 @@ pub fn paired_difference(pairs: &[(f64, f64)]) -> Option<(f64, f64, f64, usize)>
         .filter(|p| p.1 != 0.0 && p.0.is_finite() && p.1.is_finite())
         .map(|&(v, r)| v / r - 1.0)
         .collect();
-    let n = d.len();
-    if n == 0 {
+    let stat = Stat::of(d.iter().copied());
+    let (Some(mean), Some(std)) = (stat.mean, stat.std) else {
         return None;
-    }
-    let mean = d.iter().sum::<f64>() / n as f64;
-    let var = d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n as f64 - 1.0).max(1.0);
+    };
+    let n = d.len();
     let mut sorted = d;
     sorted.sort_by(f64::total_cmp);
     let median = if n % 2 == 1 {
@@ -381,7 +376,7 @@ pub fn paired_difference(pairs: &[(f64, f64)]) -> Option<(f64, f64, f64, usize)>
     } else {
         0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
     };
-    Some((mean, (var / n as f64).sqrt(), median, n))
+    Some((mean, std / (n as f64).sqrt(), median, n))
 }
 
 fn report(scene: &Scene, windows: &Windows, variants: &[Variant], rows: &[WindowRow]) -> String {
