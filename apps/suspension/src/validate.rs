@@ -265,22 +265,28 @@ pub fn read_record(plan: &Plan, path: &Path) -> Result<Vec<PointResult>, SimErro
                 format!("{} fields, the header has {}", fields.len(), names.len()),
             ));
         }
-        let num = |i: usize| -> Result<f64, SimError> {
+        // A jammed point's viscosity is `inf` and its averages may be `NaN`, as `csv`
+        // writes them (the checks skip them); the point and its strain must be finite.
+        let value = |i: usize, finite: bool| -> Result<f64, SimError> {
             fields[i]
                 .trim()
                 .parse::<f64>()
                 .ok()
-                .filter(|v| v.is_finite())
+                .filter(|v| !finite || v.is_finite())
                 .ok_or_else(|| {
+                    let what = if finite {
+                        "a finite number"
+                    } else {
+                        "a number"
+                    };
                     bad(
                         line,
-                        format!(
-                            "column `{}`: `{}` is not a finite number",
-                            names[i], fields[i]
-                        ),
+                        format!("column `{}`: `{}` is not {what}", names[i], fields[i]),
                     )
                 })
         };
+        let num = |i: usize| value(i, true);
+        let measure = |i: usize| value(i, false);
         let int = |i: usize| -> Result<u64, SimError> {
             fields[i].trim().parse::<u64>().map_err(|_| {
                 bad(
@@ -311,12 +317,12 @@ pub fn read_record(plan: &Plan, path: &Path) -> Result<Vec<PointResult>, SimErro
             return Err(bad(line, "the point is listed twice".into()));
         }
         let measured = Measured {
-            viscosity: num(4)?,
-            shear_rate: num(5)?,
-            frictional_fraction: num(6)?,
-            contacts_per_particle: num(7)?,
-            mean_overlap: num(8)?,
-            max_overlap: num(9)?,
+            viscosity: measure(4)?,
+            shear_rate: measure(5)?,
+            frictional_fraction: measure(6)?,
+            contacts_per_particle: measure(7)?,
+            mean_overlap: measure(8)?,
+            max_overlap: measure(9)?,
             steps: int(10)?,
             strain: num(11)?,
             wall_seconds: num(12)?,

@@ -207,7 +207,7 @@ fn a_record_carries_finished_points_to_a_new_folder_and_only_the_rest_run() {
 }
 
 #[test]
-fn a_record_that_is_not_of_this_plan_is_refused_with_its_line() {
+fn a_record_not_of_this_plan_is_refused_with_its_line_and_a_jammed_point_is_kept() {
     let base = std::env::temp_dir().join(format!("suspension-badrecord-{}", std::process::id()));
     fs::create_dir_all(&base).unwrap();
     let plan = tiny_plan();
@@ -248,6 +248,28 @@ contacts_per_particle,mean_overlap,max_overlap,steps,strain,wall_seconds,seconds
             2,
             "15 fields",
         ),
+        // A jammed point, as `validate.csv` writes it: carried on, not refused.
+        (
+            format!(
+                "{header}\n{}\n",
+                row("5", "0.05").replace(",10,0.05,", ",inf,0,")
+            ),
+            0,
+            "",
+        ),
+        (
+            format!("{header}\n{}\n", row("5", "0.05").replace(",0.7,", ",inf,")),
+            2,
+            "`phi`: `inf` is not a finite number",
+        ),
+        (
+            format!(
+                "{header}\n{}\n",
+                row("5", "0.05").replace(",0.05,1.000,", ",NaN,1.000,")
+            ),
+            2,
+            "`strain`: `NaN` is not a finite number",
+        ),
     ];
     for (k, (text, line, says)) in cases.iter().enumerate() {
         let path = base.join(format!("case{k}.csv"));
@@ -262,5 +284,8 @@ contacts_per_particle,mean_overlap,max_overlap,steps,strain,wall_seconds,seconds
             }
         }
     }
+    let jammed = read_record(&plan, &base.join("case7.csv")).unwrap();
+    assert!(jammed[0].measured.viscosity.is_infinite());
+    assert_eq!(jammed[0].measured.shear_rate, 0.0);
     fs::remove_dir_all(&base).unwrap();
 }
