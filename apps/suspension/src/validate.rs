@@ -85,8 +85,11 @@ impl Plan {
     /// strains would be about a day): run it across sessions, carrying the finished points
     /// over in the grid's record (see [`read_record`]).
     ///
-    /// The whole 2D grid runs first, lowest fraction first, then the 3D one: the 2D points
-    /// cost about a third of the 3D ones, so the 2D verdicts are all decided early.
+    /// The points run cheapest first: the whole 2D grid (its points cost about a third of
+    /// the 3D ones), then the 3D one, each lowest stress first (a point's cost grows with
+    /// σ̃: 3D φ = 0.56 took 17 min at σ̃ = 0.1, 51 at 10) and lowest fraction first within a
+    /// stress. So the low-stress verdicts (φ_J^0) are decided before the σ̃ = 50 points
+    /// that the high-stress ones (φ_J^μ, DST) wait for have run.
     pub fn full() -> Plan {
         let stresses = [0.1, 0.5, 1.0, 2.0, 5.0, 10.0, 50.0];
         let mut points = Vec::new();
@@ -94,8 +97,13 @@ impl Plan {
             (2, 1000, [0.72, 0.76, 0.78, 0.79], [0.82, 0.84]),
             (3, 500, [0.50, 0.54, 0.56, 0.57], [0.60, 0.62]),
         ] {
-            for phi in curves {
-                for stress in stresses {
+            for stress in stresses {
+                let extra: &[f64] = if stress == stresses[0] {
+                    &near_jamming
+                } else {
+                    &[]
+                };
+                for &phi in curves.iter().chain(extra) {
                     points.push(Point {
                         dim,
                         particles,
@@ -103,14 +111,6 @@ impl Plan {
                         stress,
                     });
                 }
-            }
-            for phi in near_jamming {
-                points.push(Point {
-                    dim,
-                    particles,
-                    phi,
-                    stress: stresses[0],
-                });
             }
         }
         Plan {
@@ -835,7 +835,14 @@ pub fn validate(
     let n = plan.points.len();
     let recorded = |p: &Point| record.iter().find(|r| r.point == *p).cloned();
     let results: Vec<Option<PointResult>> = plan.points.iter().map(recorded).collect();
-    let to_run: Vec<usize> = (0..n).filter(|&k| results[k].is_none()).collect();
+    // Points a killed grid had started finish first (in plan order), then the others.
+    let mut to_run: Vec<usize> = (0..n).filter(|&k| results[k].is_none()).collect();
+    to_run.sort_by_key(|&k| {
+        matches!(
+            run_status(&point_dir(out, &plan.points[k])),
+            Ok(RunStatus::Absent)
+        )
+    });
     let next = AtomicUsize::new(0);
     let shared = Mutex::new(Shared {
         results,

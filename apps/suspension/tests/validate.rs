@@ -4,6 +4,7 @@
 //! finished points to a new folder.
 
 use std::fs;
+use suspension::run::{run_status, run_with, RunOptions, RunStatus};
 use suspension::validate::{
     point_dir, read_record, report_finished, validate, Origin, Plan, Point,
 };
@@ -121,23 +122,29 @@ fn a_partial_grid_reports_what_it_has_and_decides_nothing_on_a_cut_curve() {
 }
 
 #[test]
-fn the_full_plan_runs_2d_whole_then_3d_and_covers_the_grid_once() {
+fn the_full_plan_runs_2d_whole_then_3d_lowest_stress_first_and_covers_the_grid_once() {
     let plan = Plan::full();
     assert_eq!(plan.points.len(), 60);
     let split = plan.points.iter().position(|p| p.dim == 3).unwrap();
     assert_eq!(split, 30, "the 30 points of 2D come first");
     for grid in [&plan.points[..split], &plan.points[split..]] {
-        // Four flow curves of 7 stresses, lowest fraction first ...
-        let (curves, jamming) = grid.split_at(28);
         assert!(grid.iter().all(|p| p.dim == grid[0].dim));
-        assert!(curves
-            .chunks(7)
-            .all(|c| c.iter().all(|p| p.phi == c[0].phi)));
-        assert!(curves.windows(2).all(|w| w[0].phi <= w[1].phi));
-        // ... then the lowest stress nearer jamming than any flow curve, two fractions.
-        let top = curves.iter().map(|p| p.phi).fold(0.0, f64::max);
-        assert_eq!(jamming.len(), 2);
-        assert!(jamming.iter().all(|p| p.phi > top && p.stress == 0.1));
+        // Stress never falls along the run order; within a stress, fraction rises.
+        assert!(grid
+            .windows(2)
+            .all(|w| w[0].stress < w[1].stress
+                || (w[0].stress == w[1].stress && w[0].phi < w[1].phi)));
+        // Six fractions at the lowest stress (four flow curves and two nearer jamming),
+        // the four flow curves at each of the six others.
+        let lowest = grid.iter().filter(|p| p.stress == 0.1).count();
+        assert_eq!(lowest, 6);
+        let curves: Vec<f64> = grid[lowest..lowest + 4].iter().map(|p| p.phi).collect();
+        assert!(grid[lowest..]
+            .chunks(4)
+            .all(|c| c.iter().map(|p| p.phi).eq(curves.iter().copied())));
+        assert!(grid[..4].iter().map(|p| p.phi).eq(curves.iter().copied()));
+        let top = curves.iter().copied().fold(0.0, f64::max);
+        assert!(grid[4..6].iter().all(|p| p.phi > top));
     }
     let mut keys: Vec<String> = plan
         .points
@@ -147,6 +154,32 @@ fn the_full_plan_runs_2d_whole_then_3d_and_covers_the_grid_once() {
     keys.sort();
     keys.dedup();
     assert_eq!(keys.len(), 60);
+}
+
+#[test]
+fn a_point_a_killed_grid_had_started_finishes_before_new_ones_start() {
+    let out = std::env::temp_dir().join(format!("suspension-started-{}", std::process::id()));
+    let _ = fs::remove_dir_all(&out);
+    let plan = tiny_plan();
+    let last = plan.points[2];
+    let stopped = run_with(
+        &plan.config(&last),
+        &point_dir(&out, &last),
+        &RunOptions {
+            progress: false,
+            stop_after_steps: Some(5),
+        },
+    );
+    assert!(!stopped.unwrap().finished);
+    assert!(matches!(
+        run_status(&point_dir(&out, &last)).unwrap(),
+        RunStatus::InProgress { .. }
+    ));
+    let mut order = Vec::new();
+    let (results, _) = validate(&plan, &out, "test", 1, &[], &mut |r| order.push(r.point)).unwrap();
+    assert_eq!(order, [last, plan.points[0], plan.points[1]]);
+    assert_eq!(results.len(), 3);
+    fs::remove_dir_all(&out).unwrap();
 }
 
 #[test]
