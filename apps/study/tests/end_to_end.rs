@@ -34,6 +34,7 @@ fn a_tiny_real_sweep_produces_every_file_and_resumes_a_killed_run() {
         &suspension::RunOptions {
             progress: false,
             stop_after_steps: Some(20),
+            ..Default::default()
         },
     );
     let _ = partial; // stopped early (error or unfinished summary), either way not finished

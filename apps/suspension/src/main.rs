@@ -300,7 +300,7 @@ fn validate(
         println!("{} of {total} points finished", results.len());
         (results, checks)
     } else {
-        validate(&plan, out, &command, jobs, &record, &mut |r| {
+        validate(&plan, out, &command, jobs, &record, true, &mut |r| {
             done += 1;
             println!(
                 "[{done}/{total}] {}D N={} phi={} stress={}: eta_r = {:.3}, frictional {:.1}%, \

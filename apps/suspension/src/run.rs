@@ -10,20 +10,23 @@ use crate::output::{
 };
 use crate::sim::Simulation;
 use crate::space::{Dim2, Dim3, Space};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// How a run is driven (beyond its configuration).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default)]
 pub struct RunOptions {
     /// Show a progress bar on stderr (hidden anyway when stderr is not a terminal).
     pub progress: bool,
     /// Stop (as if killed) once this many steps have been taken in total: nothing more is
     /// written, not even a checkpoint. For tests and for bounded work slices.
     pub stop_after_steps: Option<u64>,
+    /// Draw the bar as one line of this group, labelled with the state point, so that runs
+    /// going on at once (`validate --jobs`) each keep a line; `None`: a bar of its own.
+    pub progress_group: Option<MultiProgress>,
 }
 
 /// What a run (or the finished part of one) produced, from its rheology series.
@@ -88,7 +91,7 @@ pub fn run(config: &Config, out_dir: &Path, progress: bool) -> Result<RunSummary
         out_dir,
         &RunOptions {
             progress,
-            stop_after_steps: None,
+            ..Default::default()
         },
     )
 }
@@ -157,7 +160,7 @@ pub fn resume(dir: &Path, progress: bool) -> Result<RunSummary, SimError> {
         dir,
         &RunOptions {
             progress,
-            stop_after_steps: None,
+            ..Default::default()
         },
     )
 }
@@ -331,14 +334,41 @@ fn progress_bar(opts: &RunOptions, config: &Config, strain: f64) -> ProgressBar 
         return ProgressBar::hidden();
     }
     let total = (config.strain * 1000.0).ceil() as u64;
-    let pb = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
-    let style = ProgressStyle::with_template(
-        "{bar:30} strain {prefix} {msg} [{elapsed_precise} elapsed, {eta} left]",
-    )
+    let (pb, label) = match &opts.progress_group {
+        Some(group) => {
+            let label = format!(
+                "{}D N={} φ={} {} ",
+                config.dim,
+                config.particles,
+                config.phi,
+                match (config.stress, config.rate) {
+                    (Some(s), _) => format!("σ̃={s}"),
+                    (None, Some(r)) => format!("γ̇={r}"),
+                    (None, None) => String::new(),
+                }
+            );
+            (group.add(ProgressBar::new(total)), label)
+        }
+        None => (
+            ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr()),
+            String::new(),
+        ),
+    };
+    let style = ProgressStyle::with_template(&format!(
+        "{label}{{bar:30}} strain {{prefix}} {{msg}} [{{elapsed_precise}} elapsed, {{eta}} left]"
+    ))
     .unwrap_or_else(|_| ProgressStyle::default_bar());
     pb.set_style(style);
     pb.set_position((strain * 1000.0) as u64);
     pb
+}
+
+/// Clears a finished run's bar, and frees its line in a group.
+fn done_with(pb: &ProgressBar, opts: &RunOptions) {
+    pb.finish_and_clear();
+    if let Some(group) = &opts.progress_group {
+        group.remove(pb);
+    }
 }
 
 /// The step loop: compute, emit frames/rows when due, write chunks and checkpoints at chunk
@@ -429,14 +459,14 @@ fn drive<S: Space>(
         if let Some(limit) = opts.stop_after_steps {
             if sim.step >= limit {
                 rheo.flush().map_err(|e| SimError::io(&rheo_path, e))?;
-                pb.finish_and_clear();
+                done_with(&pb, opts);
                 let strain = sim.strain;
                 return summarize(&config, dir, false, sim.step, strain, wall());
             }
         }
     }
     drop(rheo);
-    pb.finish_and_clear();
+    done_with(&pb, opts);
     if config.format == crate::config::FrameFormat::Lfdem {
         write_lfdem(dir)?;
     }

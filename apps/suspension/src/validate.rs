@@ -18,7 +18,8 @@
 use crate::config::{Config, Fidelity};
 use crate::error::SimError;
 use crate::output::write_atomic;
-use crate::run::{resume, run, run_status, RunStatus, RunSummary};
+use crate::run::{resume_with, run_status, run_with, RunOptions, RunStatus, RunSummary};
+use indicatif::MultiProgress;
 use plotters::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -213,12 +214,17 @@ pub struct PointResult {
 }
 
 /// Runs, resumes or re-summarises one point.
-pub fn run_point(plan: &Plan, out: &Path, p: &Point) -> Result<PointResult, SimError> {
+pub fn run_point(
+    plan: &Plan,
+    out: &Path,
+    p: &Point,
+    opts: &RunOptions,
+) -> Result<PointResult, SimError> {
     let dir = point_dir(out, p);
     let config = plan.config(p);
     let summary = match run_status(&dir)? {
-        RunStatus::Absent => run(&config, &dir, false)?,
-        _ => resume(&dir, false)?,
+        RunStatus::Absent => run_with(&config, &dir, opts)?,
+        _ => resume_with(&dir, opts)?,
     };
     Ok(PointResult {
         point: *p,
@@ -817,16 +823,23 @@ pub fn plot(results: &[PointResult], path: &Path) -> Result<(), SimError> {
 /// so an interrupted session still leaves a table. The points of `record` (see
 /// [`read_record`]) count as finished and are not run. `log` is told about every point that
 /// finishes here. On an error no new point starts; the first error is returned once the
-/// running ones end.
+/// running ones end. With `progress`, every running point keeps a bar on stderr (hidden when
+/// it is not a terminal) and `log` is called with the bars held out of the way.
 pub fn validate(
     plan: &Plan,
     out: &Path,
     command: &str,
     jobs: usize,
     record: &[PointResult],
+    progress: bool,
     log: &mut (dyn FnMut(&PointResult) + Send),
 ) -> Result<(Vec<PointResult>, Vec<Check>), SimError> {
     std::fs::create_dir_all(out).map_err(|e| SimError::io(out, e))?;
+    let opts = RunOptions {
+        progress,
+        progress_group: progress.then(MultiProgress::new),
+        ..Default::default()
+    };
     struct Shared<'a> {
         results: Vec<Option<PointResult>>,
         failed: Option<SimError>,
@@ -859,11 +872,14 @@ pub fn validate(
                 let Some(&k) = to_run.get(next.fetch_add(1, Ordering::SeqCst)) else {
                     break;
                 };
-                let r = run_point(plan, out, &plan.points[k]);
+                let r = run_point(plan, out, &plan.points[k], &opts);
                 let mut g = lock();
                 match r {
                     Ok(r) => {
-                        (g.log)(&r);
+                        match &opts.progress_group {
+                            Some(bars) => bars.suspend(|| (g.log)(&r)),
+                            None => (g.log)(&r),
+                        }
                         g.results[k] = Some(r);
                         let done: Vec<PointResult> = g.results.iter().flatten().cloned().collect();
                         if let Err(e) = write_reports(plan, out, command, &done) {
@@ -909,7 +925,7 @@ pub fn report_finished(
         if let Some(r) = record.iter().find(|r| r.point == *p) {
             results.push(r.clone());
         } else if run_status(&point_dir(out, p))? == RunStatus::Finished {
-            results.push(run_point(plan, out, p)?);
+            results.push(run_point(plan, out, p, &RunOptions::default())?);
         }
     }
     let c = write_reports(plan, out, command, &results)?;

@@ -398,6 +398,7 @@ fn resume_after_a_kill_is_bit_identical_at_full() {
         let opts = RunOptions {
             progress: false,
             stop_after_steps: Some(summary.steps / 2 + 3),
+            ..Default::default()
         };
         let s = suspension::run_with(&c, &d, &opts).unwrap();
         assert!(!s.finished);

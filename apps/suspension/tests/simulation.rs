@@ -328,6 +328,7 @@ fn resume_reproduces(c: Config, name: &str) {
         let opts = RunOptions {
             progress: false,
             stop_after_steps: Some(stop),
+            ..Default::default()
         };
         let s = suspension::run_with(&c, &d, &opts).unwrap();
         assert!(!s.finished);
@@ -364,6 +365,7 @@ fn a_run_killed_before_its_first_checkpoint_starts_again() {
     let opts = RunOptions {
         progress: false,
         stop_after_steps: Some(3),
+        ..Default::default()
     };
     suspension::run_with(&c, &d, &opts).unwrap();
     assert!(!d.join(CHECKPOINT_FILE).exists());
@@ -383,6 +385,7 @@ fn corrupt_or_missing_checkpoints_are_clear_errors() {
     let opts = RunOptions {
         progress: false,
         stop_after_steps: Some(400),
+        ..Default::default()
     };
     suspension::run_with(&c, &d, &opts).unwrap();
     let ck = d.join(CHECKPOINT_FILE);

@@ -35,8 +35,10 @@ fn parallel_points_land_in_plan_order_and_a_rerun_only_resummarises() {
     let _ = fs::remove_dir_all(&out);
     let plan = tiny_plan();
     let mut seen = Vec::new();
-    let (results, checks) =
-        validate(&plan, &out, "test", 2, &[], &mut |r| seen.push(r.point)).unwrap();
+    let (results, checks) = validate(&plan, &out, "test", 2, &[], false, &mut |r| {
+        seen.push(r.point)
+    })
+    .unwrap();
     assert_eq!(seen.len(), 3);
     let order: Vec<Point> = results.iter().map(|r| r.point).collect();
     assert_eq!(
@@ -57,7 +59,7 @@ fn parallel_points_land_in_plan_order_and_a_rerun_only_resummarises() {
     assert!(point_dir(&out, &plan.points[1])
         .join(suspension::output::RUN_TOML)
         .exists());
-    let (again, _) = validate(&plan, &out, "test", 1, &[], &mut |_| {}).unwrap();
+    let (again, _) = validate(&plan, &out, "test", 1, &[], false, &mut |_| {}).unwrap();
     for (a, b) in results.iter().zip(&again) {
         assert_eq!(a.measured.viscosity, b.measured.viscosity);
         assert_eq!(a.measured.steps, b.measured.steps);
@@ -96,7 +98,7 @@ fn a_partial_grid_reports_what_it_has_and_decides_nothing_on_a_cut_curve() {
     // Before anything has run there is nothing to report, and the error says so.
     let e = report_finished(&plan, &out, "test", &[]).unwrap_err();
     assert!(e.to_string().contains("no state points"), "{e}");
-    validate(&ran, &out, "test", 2, &[], &mut |_| {}).unwrap();
+    validate(&ran, &out, "test", 2, &[], false, &mut |_| {}).unwrap();
     let (results, checks) = report_finished(&plan, &out, "test", &[]).unwrap();
     assert_eq!(results.len(), 7, "the unrun point is not run by a report");
     assert!(!point_dir(&out, &plan.points[7]).exists());
@@ -168,6 +170,7 @@ fn a_point_a_killed_grid_had_started_finishes_before_new_ones_start() {
         &RunOptions {
             progress: false,
             stop_after_steps: Some(5),
+            ..Default::default()
         },
     );
     assert!(!stopped.unwrap().finished);
@@ -176,7 +179,10 @@ fn a_point_a_killed_grid_had_started_finishes_before_new_ones_start() {
         RunStatus::InProgress { .. }
     ));
     let mut order = Vec::new();
-    let (results, _) = validate(&plan, &out, "test", 1, &[], &mut |r| order.push(r.point)).unwrap();
+    let (results, _) = validate(&plan, &out, "test", 1, &[], false, &mut |r| {
+        order.push(r.point)
+    })
+    .unwrap();
     assert_eq!(order, [last, plan.points[0], plan.points[1]]);
     assert_eq!(results.len(), 3);
     fs::remove_dir_all(&out).unwrap();
@@ -188,7 +194,7 @@ fn a_record_carries_finished_points_to_a_new_folder_and_only_the_rest_run() {
     let _ = fs::remove_dir_all(&base);
     let (first, second) = (base.join("first"), base.join("second"));
     let plan = tiny_plan();
-    let (ran, _) = validate(&plan, &first, "test", 2, &[], &mut |_| {}).unwrap();
+    let (ran, _) = validate(&plan, &first, "test", 2, &[], false, &mut |_| {}).unwrap();
     // The record of the first folder, less its σ̃ = 5 row, in a folder with no runs.
     let csv = fs::read_to_string(first.join("validate.csv")).unwrap();
     let kept: Vec<&str> = csv
@@ -211,7 +217,7 @@ fn a_record_carries_finished_points_to_a_new_folder_and_only_the_rest_run() {
         assert!(matches!(r.origin, Origin::Record { .. }));
     }
     let mut ran_here = Vec::new();
-    let (results, _) = validate(&plan, &second, "test", 2, &record, &mut |r| {
+    let (results, _) = validate(&plan, &second, "test", 2, &record, false, &mut |r| {
         ran_here.push(r.point)
     })
     .unwrap();
