@@ -9,7 +9,7 @@
 //! OUT/validate.md     the table, the derived quantities (φ_J fits, thickening, DST test,
 //!                     friction onset) with the published values beside them, PASS/FAIL
 //!                     (full variant only), and the command that produced it
-//! OUT/flow_curve.png  η_r(σ̃) and the frictional fraction, one line per φ
+//! OUT/flow_curve.png  η_r(σ̃) and the frictional fraction, one line per φ (and .svg)
 //! ```
 //! The quick variant (2D, N = 500, two φ_A, three σ̃, 1.5 strain units) fits in ~10–15 min on
 //! two cores and only reports: with so little strain and so few points its numbers are
@@ -20,6 +20,7 @@ use crate::error::SimError;
 use crate::output::write_atomic;
 use crate::run::{resume_with, run_status, run_with, RunOptions, RunStatus, RunSummary};
 use indicatif::MultiProgress;
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -703,109 +704,18 @@ fn markers<DB: DrawingBackend, X: Ranged<ValueType = f64>, Y: Ranged<ValueType =
     drawn.map_err(|e| e.to_string())
 }
 
-/// Draws η_r(σ̃) (log-log) and the frictional fraction (log σ̃) per (dim, φ) into a PNG.
+/// Draws η_r(σ̃) (log-log) and the frictional fraction (log σ̃) per (dim, φ) into a PNG at
+/// `path` and the same drawing as an SVG beside it (`.svg`), for print.
 pub fn plot(results: &[PointResult], path: &Path) -> Result<(), SimError> {
     ensure_font();
     let (w, h) = (1100u32, 460u32);
-    let mut buf = vec![255u8; (w * h * 3) as usize];
     let draw_err = |e: String| SimError::Frames(format!("plot {}: {e}", path.display()));
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| draw_err(e.to_string()))?;
-        let (left, right) = root.split_horizontally(w / 2);
-        let mut series: Vec<(String, Vec<&PointResult>)> = Vec::new();
-        for r in results {
-            let key = format!("{}D φ = {}", r.point.dim, r.point.phi);
-            match series.iter_mut().find(|s| s.0 == key) {
-                Some(s) => s.1.push(r),
-                None => series.push((key, vec![r])),
-            }
-        }
-        for s in &mut series {
-            s.1.sort_by(|a, b| a.point.stress.total_cmp(&b.point.stress));
-        }
-        let finite = |v: f64| v.is_finite() && v > 0.0;
-        let xs: Vec<f64> = results.iter().map(|r| r.point.stress).collect();
-        let ys: Vec<f64> = results
-            .iter()
-            .map(|r| r.measured.viscosity)
-            .filter(|v| finite(*v))
-            .collect();
-        let (x0, x1) = (
-            xs.iter().cloned().fold(f64::INFINITY, f64::min) / 1.5,
-            xs.iter().cloned().fold(0.0, f64::max) * 1.5,
-        );
-        let (y0, y1) = if ys.is_empty() {
-            (1.0, 10.0)
-        } else {
-            (
-                ys.iter().cloned().fold(f64::INFINITY, f64::min) / 1.5,
-                ys.iter().cloned().fold(0.0, f64::max) * 1.5,
-            )
-        };
-        let mut chart = ChartBuilder::on(&left)
-            .caption("relative viscosity", ("sans-serif", 20))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(55)
-            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
-            .map_err(|e| draw_err(e.to_string()))?;
-        chart
-            .configure_mesh()
-            .x_desc("imposed stress σ̃")
-            .y_desc("η_r")
-            .draw()
-            .map_err(|e| draw_err(e.to_string()))?;
-        for (k, (_, pts)) in series.iter().enumerate() {
-            let c = COLOURS[k % COLOURS.len()];
-            let line: Vec<(f64, f64)> = pts
-                .iter()
-                .map(|r| (r.point.stress, r.measured.viscosity))
-                .filter(|p| finite(p.1))
-                .collect();
-            chart
-                .draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))
-                .map_err(|e| draw_err(e.to_string()))?;
-            markers(&mut chart, &line, pts[0].point.dim, c).map_err(draw_err)?;
-        }
-        let mut chart = ChartBuilder::on(&right)
-            .caption("frictional contacts / contacts", ("sans-serif", 20))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(55)
-            .build_cartesian_2d((x0..x1).log_scale(), 0.0..1.0)
-            .map_err(|e| draw_err(e.to_string()))?;
-        chart
-            .configure_mesh()
-            .x_desc("imposed stress σ̃")
-            .y_desc("fraction")
-            .draw()
-            .map_err(|e| draw_err(e.to_string()))?;
-        for (k, (name, pts)) in series.iter().enumerate() {
-            let c = COLOURS[k % COLOURS.len()];
-            let line: Vec<(f64, f64)> = pts
-                .iter()
-                .map(|r| (r.point.stress, r.measured.frictional_fraction))
-                .filter(|p| p.1.is_finite())
-                .collect();
-            chart
-                .draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))
-                .map_err(|e| draw_err(e.to_string()))?
-                .label(name.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c));
-            markers(&mut chart, &line, pts[0].point.dim, c).map_err(draw_err)?;
-        }
-        // The legend goes where this panel is empty (few frictional contacts at low stress):
-        // on the viscosity panel it would hide the jamming points.
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperLeft)
-            .draw()
-            .map_err(|e| draw_err(e.to_string()))?;
-        root.present().map_err(|e| draw_err(e.to_string()))?;
-    }
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    draw_flow_curves(
+        &BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area(),
+        results,
+    )
+    .map_err(draw_err)?;
     let mut bytes = Vec::new();
     {
         let mut enc = png::Encoder::new(&mut bytes, w, h);
@@ -815,7 +725,118 @@ pub fn plot(results: &[PointResult], path: &Path) -> Result<(), SimError> {
         wr.write_image_data(&buf)
             .map_err(|e| draw_err(e.to_string()))?;
     }
-    write_atomic(path, &bytes)
+    write_atomic(path, &bytes)?;
+    let mut svg = String::new();
+    draw_flow_curves(
+        &SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area(),
+        results,
+    )
+    .map_err(draw_err)?;
+    write_atomic(&path.with_extension("svg"), svg.as_bytes())
+}
+
+/// The drawing of [`plot`], on any backend.
+fn draw_flow_curves<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    results: &[PointResult],
+) -> Result<(), String> {
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let w = root.dim_in_pixel().0;
+    root.fill(&WHITE).map_err(e)?;
+    let (left, right) = root.split_horizontally(w / 2);
+    let mut series: Vec<(String, Vec<&PointResult>)> = Vec::new();
+    for r in results {
+        let key = format!("{}D φ = {}", r.point.dim, r.point.phi);
+        match series.iter_mut().find(|s| s.0 == key) {
+            Some(s) => s.1.push(r),
+            None => series.push((key, vec![r])),
+        }
+    }
+    for s in &mut series {
+        s.1.sort_by(|a, b| a.point.stress.total_cmp(&b.point.stress));
+    }
+    let finite = |v: f64| v.is_finite() && v > 0.0;
+    let xs: Vec<f64> = results.iter().map(|r| r.point.stress).collect();
+    let ys: Vec<f64> = results
+        .iter()
+        .map(|r| r.measured.viscosity)
+        .filter(|v| finite(*v))
+        .collect();
+    let (x0, x1) = (
+        xs.iter().cloned().fold(f64::INFINITY, f64::min) / 1.5,
+        xs.iter().cloned().fold(0.0, f64::max) * 1.5,
+    );
+    let (y0, y1) = if ys.is_empty() {
+        (1.0, 10.0)
+    } else {
+        (
+            ys.iter().cloned().fold(f64::INFINITY, f64::min) / 1.5,
+            ys.iter().cloned().fold(0.0, f64::max) * 1.5,
+        )
+    };
+    let mut chart = ChartBuilder::on(&left)
+        .caption("relative viscosity", ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(55)
+        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("imposed stress σ̃")
+        .y_desc("η_r")
+        .draw()
+        .map_err(e)?;
+    for (k, (_, pts)) in series.iter().enumerate() {
+        let c = COLOURS[k % COLOURS.len()];
+        let line: Vec<(f64, f64)> = pts
+            .iter()
+            .map(|r| (r.point.stress, r.measured.viscosity))
+            .filter(|p| finite(p.1))
+            .collect();
+        chart
+            .draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))
+            .map_err(e)?;
+        markers(&mut chart, &line, pts[0].point.dim, c)?;
+    }
+    let mut chart = ChartBuilder::on(&right)
+        .caption("frictional contacts / contacts", ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(55)
+        .build_cartesian_2d((x0..x1).log_scale(), 0.0..1.0)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("imposed stress σ̃")
+        .y_desc("fraction")
+        .draw()
+        .map_err(e)?;
+    for (k, (name, pts)) in series.iter().enumerate() {
+        let c = COLOURS[k % COLOURS.len()];
+        let line: Vec<(f64, f64)> = pts
+            .iter()
+            .map(|r| (r.point.stress, r.measured.frictional_fraction))
+            .filter(|p| p.1.is_finite())
+            .collect();
+        chart
+            .draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))
+            .map_err(e)?
+            .label(name.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c));
+        markers(&mut chart, &line, pts[0].point.dim, c)?;
+    }
+    // The legend goes where this panel is empty (few frictional contacts at low stress):
+    // on the viscosity panel it would hide the jamming points.
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperLeft)
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)?;
+    Ok(())
 }
 
 /// Runs the plan into `out` (finished points are kept), `jobs` points at a time, then writes

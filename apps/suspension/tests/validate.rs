@@ -54,6 +54,8 @@ fn parallel_points_land_in_plan_order_and_a_rerun_only_resummarises() {
         assert_eq!(line.split(',').nth(3), Some(stress), "{line}");
     }
     assert!(out.join("validate.md").exists() && out.join("flow_curve.png").exists());
+    let svg = fs::read_to_string(out.join("flow_curve.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("relative viscosity"));
 
     // A finished point is not run again: no step is taken, no wall time added.
     assert!(point_dir(&out, &plan.points[1])
