@@ -24,8 +24,9 @@ pub struct RunOptions {
     /// Stop (as if killed) once this many steps have been taken in total: nothing more is
     /// written, not even a checkpoint. For tests and for bounded work slices.
     pub stop_after_steps: Option<u64>,
-    /// Draw the bar as one line of this group, labelled with the state point, so that runs
-    /// going on at once (`validate --jobs`) each keep a line; `None`: a bar of its own.
+    /// Draw the bar (whatever `progress` says) as one line of this group, labelled with the
+    /// state point, so that runs going on at once (`validate --jobs`) each keep a line;
+    /// `None`: a bar of its own when `progress`.
     pub progress_group: Option<MultiProgress>,
 }
 
@@ -330,7 +331,7 @@ fn frames_err(e: frames_io::FramesError) -> SimError {
 }
 
 fn progress_bar(opts: &RunOptions, config: &Config, strain: f64) -> ProgressBar {
-    if !opts.progress {
+    if !opts.progress && opts.progress_group.is_none() {
         return ProgressBar::hidden();
     }
     let total = (config.strain * 1000.0).ceil() as u64;

@@ -857,7 +857,6 @@ pub fn validate(
 ) -> Result<(Vec<PointResult>, Vec<Check>), SimError> {
     std::fs::create_dir_all(out).map_err(|e| SimError::io(out, e))?;
     let opts = RunOptions {
-        progress,
         progress_group: progress.then(MultiProgress::new),
         ..Default::default()
     };
