@@ -107,7 +107,7 @@ pub enum GraphError {
     /// A malformed line of a CSV input.
     #[error("{source_name}, line {line}: {message}")]
     Csv {
-        /// File name (or "<stdin>").
+        /// File name (or "`<stdin>`").
         source_name: String,
         /// 1-based line number.
         line: usize,
@@ -196,7 +196,7 @@ impl WeightedGraph {
 
     /// The same graph with explicit vertex values (one per vertex). Whether each value is
     /// compatible with the filtration order (a vertex must enter no later than its edges) is
-    /// checked by [`crate::persistence`], which knows the order.
+    /// checked by [`crate::persistence()`], which knows the order.
     pub fn with_vertex_values(mut self, values: Vec<f64>) -> Result<Self, GraphError> {
         if values.len() != self.vertices {
             return Err(GraphError::VertexValueCount {

@@ -3,7 +3,7 @@
 //! triangles, optionally on a periodic domain where loops carry winding vectors and the
 //! network's spanning thresholds are reported.
 //!
-//! The front door is [`persistence`]:
+//! The front door is [`persistence()`]:
 //!
 //! ```
 //! use graph_persistence::{persistence, Edge, Options, Boundary, WeightedGraph};

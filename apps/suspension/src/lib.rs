@@ -44,7 +44,7 @@
 //! # Modules, in data-flow order
 //! [`config`] → [`init`] → step loop in [`sim`] {[`geometry`] → [`contact`] / [`lubrication`]
 //! → [`hydro`] / [`sparse_hydro`] + [`sparse_solve`] →
-//! stress and shear rate → advance} → [`output`] / [`frames_io`]; [`run`] drives it all.
+//! stress and shear rate → advance} → [`output`] / [`frames_io`]; [`run()`] drives it all.
 pub mod config;
 pub mod contact;
 pub mod error;
