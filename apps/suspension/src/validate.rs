@@ -608,7 +608,7 @@ fn markdown(plan: &Plan, results: &[PointResult], checks: &[Check], command: &st
         let _ = writeln!(
             s,
             "{count} of these {} points come from the record `{}` (finished in earlier \
-             sessions; their run folders are not here).\n",
+             sessions and read from it, not from run folders).\n",
             results.len(),
             path.display()
         );
