@@ -107,7 +107,7 @@ pub enum GraphError {
     /// A malformed line of a CSV input.
     #[error("{source_name}, line {line}: {message}")]
     Csv {
-        /// File name (or "`<stdin>`").
+        /// File name (or `<stdin>`).
         source_name: String,
         /// 1-based line number.
         line: usize,

@@ -987,7 +987,8 @@ impl SparseResistance {
     /// n·d each; `x` holds the guesses on entry, the solutions on return), preconditioned by
     /// the held Cholesky factor, which may be that of an earlier matrix: the factor of a
     /// nearby matrix leaves the preconditioned operator close to the identity, so a few
-    /// iterations replace a factorisation. It stops when `|b − A x| ≤ tolerance · |b|` for every column.
+    /// iterations replace a factorisation. It stops when `|b − A x| ≤ tolerance · |b|` for
+    /// every column.
     pub fn pcg_with_factor(
         &mut self,
         b: &[f64],
