@@ -17,7 +17,8 @@ pub fn total_persistence(diagram: &Diagram, end: f64, p: f64) -> f64 {
                 l.powf(p)
             }
         })
-        .sum()
+        // From +0: `sum()` of f64 starts at −0, so an empty diagram would give −0.
+        .fold(0.0, |total, l| total + l)
 }
 
 /// A Betti curve as an exact step function of the threshold.

@@ -63,6 +63,9 @@ fn path() {
     );
     assert_eq!(pts(&p, 0), vec![(3.0, None)]);
     assert!(pts(&p, 1).is_empty());
+    // No loops: τ1 is +0, not the −0 that an empty f64 sum gives (a table would print "-0").
+    assert_eq!(p.total_persistence(1).to_bits(), 0.0f64.to_bits());
+    assert_eq!(p.total_persistence_p(1, 2.0).to_bits(), 0.0f64.to_bits());
     let z = run(
         4,
         &[(0, 1, 3.0), (1, 2, 2.0), (2, 3, 1.0)],

@@ -120,8 +120,7 @@ pub fn run_paired(
         }
         Ok(_) => {}
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            crate::network::write_atomic(&settings_path, settings.as_bytes())
-                .map_err(|e| format!("cannot write {}: {e}", settings_path.display()))?
+            crate::network::write_text(&settings_path, &settings)?
         }
         Err(e) => return Err(format!("cannot read {}: {e}", settings_path.display())),
     }
@@ -157,8 +156,7 @@ pub fn run_paired(
             // Both rewritten after every window: a run stopped part-way has its table so far.
             let md = report(scene, windows, variants, rows_so_far);
             for (path, text) in [(&csv_path, rows_csv(rows_so_far)), (&md_path, md)] {
-                crate::network::write_atomic(path, text.as_bytes())
-                    .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+                crate::network::write_text(path, &text)?;
             }
             Ok(())
         };
@@ -178,8 +176,7 @@ pub fn run_paired(
         )?;
     }
     let md = report(scene, windows, variants, &rows);
-    crate::network::write_atomic(&md_path, md.as_bytes())
-        .map_err(|e| format!("cannot write {}: {e}", md_path.display()))?;
+    crate::network::write_text(&md_path, &md)?;
     Ok(rows)
 }
 

@@ -227,9 +227,7 @@ pub fn run_tradeoff(
             // Rewritten after every variant: a long run killed part-way still has its table.
             let (csv, md) = tables(scene, &rows);
             for (name, text) in [("tradeoff.csv", csv), ("tradeoff.md", md)] {
-                let path = out.join(name);
-                crate::network::write_atomic(&path, text.as_bytes())
-                    .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+                crate::network::write_text(&out.join(name), &text)?;
             }
         }
     }
