@@ -28,6 +28,7 @@ pub struct PersistencePair {
 #[derive(Clone, Debug, Default, PartialEq)]
 struct PairCycles {
     cycle: Option<Vec<usize>>,
+    cycle_directions: Option<Vec<i8>>,
     death_cycle: Option<Vec<usize>>,
 }
 
@@ -40,6 +41,8 @@ struct PairRecord {
     winding: Option<Vec<i32>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     cycle: Option<Vec<usize>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    cycle_directions: Option<Vec<i8>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     death_cycle: Option<Vec<usize>>,
 }
@@ -54,6 +57,16 @@ impl TryFrom<PairRecord> for PersistencePair {
         }
         if let Some(c) = r.cycle {
             p.set_cycle(c);
+        }
+        if let Some(d) = r.cycle_directions {
+            let cycles = p.cycles_mut();
+            if cycles.cycle.as_ref().map(Vec::len) != Some(d.len()) {
+                return Err("cycle_directions must have one entry per edge of cycle".into());
+            }
+            if d.iter().any(|&x| x != 1 && x != -1) {
+                return Err("cycle_directions holds 1 or -1 per edge".into());
+            }
+            cycles.cycle_directions = Some(d);
         }
         if let Some(c) = r.death_cycle {
             p.set_death_cycle(c);
@@ -71,6 +84,7 @@ impl From<PersistencePair> for PairRecord {
             death: p.death,
             winding,
             cycle: c.cycle,
+            cycle_directions: c.cycle_directions,
             death_cycle: c.death_cycle,
         }
     }
@@ -92,16 +106,27 @@ impl PersistencePair {
         self.cycles.get_or_insert_with(Default::default)
     }
 
-    /// Periodic quotient only, dimension 1: the loop's winding vector (sum of lattice shifts
-    /// around a representative cycle). All zeros for a contractible loop.
+    /// Periodic quotient only, dimension 1: the loop's winding vector. Non-zero only for a
+    /// loop that winds (its birth enlarges its component's winding lattice): then the sum of
+    /// lattice shifts around its representative cycle. All zeros for every other loop.
     pub fn winding(&self) -> Option<&[i32]> {
         (self.winding_dim > 0).then(|| &self.winding[..self.winding_dim as usize])
     }
 
     /// With `cycles` on, dimension 1: input indices of the edges of a representative cycle
-    /// at birth.
+    /// at birth, in the order of a closed walk that starts with the birth edge. Its shifts,
+    /// summed along the walk (see [`PersistencePair::cycle_directions`]), equal the loop's
+    /// winding. A walk may pass a vertex more than once when the loop's contractible
+    /// representative must (it then goes round some earlier loops backwards).
     pub fn cycle(&self) -> Option<&[usize]> {
         self.cycles.as_ref()?.cycle.as_deref()
+    }
+
+    /// With `cycles` on: one entry per edge of [`PersistencePair::cycle`], `1` when the walk
+    /// goes from the edge's first endpoint to its second (its shift counts positively), `-1`
+    /// against.
+    pub fn cycle_directions(&self) -> Option<&[i8]> {
+        self.cycles.as_ref()?.cycle_directions.as_deref()
     }
 
     /// With `cycles` and triangles on, for a loop that dies: edges of a cycle still
@@ -121,9 +146,19 @@ impl PersistencePair {
         Ok(())
     }
 
-    /// Attaches a representative cycle at birth.
+    /// Attaches a representative cycle at birth (edge indices, without directions).
     pub fn set_cycle(&mut self, cycle: Vec<usize>) {
-        self.cycles_mut().cycle = Some(cycle);
+        let c = self.cycles_mut();
+        c.cycle = Some(cycle);
+        c.cycle_directions = None;
+    }
+
+    /// Attaches a representative cycle at birth as a closed walk: `(edge, direction)` pairs,
+    /// direction `1` from the edge's first endpoint to its second and `-1` against.
+    pub fn set_cycle_walk(&mut self, walk: Vec<(usize, i8)>) {
+        let c = self.cycles_mut();
+        c.cycle_directions = Some(walk.iter().map(|&(_, d)| d.signum()).collect());
+        c.cycle = Some(walk.into_iter().map(|(k, _)| k).collect());
     }
 
     /// Attaches a cycle alive just before death.
@@ -146,7 +181,7 @@ impl PersistencePair {
         (self.death_or(end) - self.birth).abs()
     }
 
-    /// True for a loop whose winding vector is non-zero (it wraps around the torus).
+    /// True for a loop that winds: its birth gave its component a winding it did not hold.
     pub fn winds(&self) -> bool {
         self.winding().is_some_and(|w| w.iter().any(|&c| c != 0))
     }

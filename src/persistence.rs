@@ -5,10 +5,17 @@
 //! which is the deterministic tie-break; dimension 0 then follows by union-find with the elder
 //! rule and every edge closing a cycle gives birth to a loop. Values are turned back into
 //! thresholds only when the diagram is written.
+//!
+//! Periodic graphs: the union-find carries each vertex's offset in the cover, so an edge
+//! closing a cycle knows the winding `w` of its fundamental cycle. That `w` depends on the
+//! forest; whether `w` lies in the component's winding lattice does not. A loop winds exactly
+//! when it does not (no cycle through its birth edge is then contractible); otherwise `w` is a
+//! combination of earlier winding loops, and the loop's representative is its fundamental
+//! cycle minus that combination, a closed walk with zero shift.
 
 use crate::diagram::{Diagram, PersistencePair};
 use crate::graph::{GraphError, WeightedGraph};
-use crate::lattice::Lattice;
+use crate::lattice::{Combination, Lattice};
 use crate::summary::BettiCurve;
 use crate::triangles;
 use crate::unionfind::{add, sub, UnionFind};
@@ -189,14 +196,18 @@ impl Persistence {
         }
     }
 
-    /// Number of dimension-1 points whose winding vector is non-zero.
+    /// Number of loops that wind: births that enlarged their component's winding lattice
+    /// (the integer span of its cycles' shift sums). At most the box dimension per component
+    /// in practice; more only where a lattice grows without gaining rank (a loop winding once
+    /// where the component wound only twice). Merges add none.
     pub fn winding_loops(&self) -> usize {
         self.diagram(1)
             .map_or(0, |d| d.pairs.iter().filter(|p| p.winds()).count())
     }
 }
 
-/// One dimension-1 birth: the cycle-closing edge and what the union-find knew about it.
+/// One dimension-1 birth: the cycle-closing edge and the winding it reports (zero unless the
+/// loop winds).
 struct LoopBirth {
     rank: u32,
     winding: [i32; 3],
@@ -307,6 +318,9 @@ pub fn persistence(
     let mut tree_edges: Vec<u32> = Vec::new();
     // Winding lattices of the components that wind, by root.
     let mut lattices: HashMap<u32, Lattice> = HashMap::new();
+    // With `cycles`: loops whose fundamental cycle winds by a winding the component already
+    // holds, and that winding as a combination of earlier (winding) loops.
+    let mut contractible: HashMap<u32, Combination> = HashMap::new();
     let dim = graph.shift_dim();
     let mut span = SpanningTracker::new(dim);
 
@@ -337,15 +351,29 @@ pub fn persistence(
             (uf.find(e.u), uf.find(e.v), [0; 3])
         };
         if ru == rv {
+            // `w` winds the fundamental cycle through the forest; the loop winds only when `w`
+            // is new to the component's lattice (which no choice of forest changes).
+            let mut reported = [0; 3];
             if w != [0; 3] {
+                let index = loops.len() as u32;
                 let lat = lattices.entry(ru as u32).or_default();
-                lat.insert(widen(w));
-                uf.set_winds(ru);
-                span.observe(lat, sign * key);
+                match lat.express(widen(w)) {
+                    Some(of) => {
+                        if options.cycles {
+                            contractible.insert(index, of);
+                        }
+                    }
+                    None => {
+                        lat.insert(widen(w), vec![(index, 1)]);
+                        uf.set_winds(ru);
+                        span.observe(lat, sign * key);
+                        reported = w;
+                    }
+                }
             }
             loops.push(LoopBirth {
                 rank: rank as u32,
-                winding: w,
+                winding: reported,
             });
         } else {
             let (bu, bv) = (uf.birth(ru), uf.birth(rv));
@@ -421,7 +449,18 @@ pub fn persistence(
                 .expect("a periodic graph has 1 to 3 shift components");
         }
         if let Some(f) = &forest {
-            pair.set_cycle(f.fundamental_cycle(edges, sorted[l.rank as usize].1 as usize));
+            let birth_edge = sorted[l.rank as usize].1 as usize;
+            let walk = match contractible.get(&(i as u32)) {
+                None => f.fundamental_cycle(edges, birth_edge),
+                Some(of) => {
+                    let terms: Vec<(usize, i64)> = of
+                        .iter()
+                        .map(|&(g, c)| (sorted[loops[g as usize].rank as usize].1 as usize, c))
+                        .collect();
+                    f.contractible_cycle(edges, birth_edge, &terms)
+                }
+            };
+            pair.set_cycle_walk(walk);
             if let (Some(t), Some(_)) = (&tri, death_rank) {
                 let members: Vec<usize> = t.death_columns[i]
                     .iter()
@@ -618,13 +657,71 @@ impl Forest {
         from_a
     }
 
-    /// The cycle closed by non-tree edge `k`: `k` itself, then the tree path back from its
-    /// second endpoint to its first.
-    fn fundamental_cycle(&self, edges: &[crate::graph::Edge], k: usize) -> Vec<usize> {
+    /// The cycle closed by non-tree edge `k`, as a closed walk: `k` itself from its first
+    /// endpoint to its second, then the tree path back.
+    fn fundamental_cycle(&self, edges: &[crate::graph::Edge], k: usize) -> Walk {
         let e = &edges[k];
-        let mut cycle = vec![k];
-        cycle.extend(self.path(e.v, e.u));
-        cycle
+        let mut walk = vec![(k, 1)];
+        walk.extend(oriented(edges, e.v, self.path(e.v, e.u)));
+        walk
+    }
+
+    /// A closed walk through the non-tree edge `k` (first, forwards) whose shifts sum to
+    /// zero: `k`'s fundamental cycle minus `Σ c · (fundamental cycle of g)` over `terms`
+    /// `(g, c)`, the earlier loops whose windings add up to `k`'s. The integer chain balances
+    /// at every vertex, so it is walked as an Euler circuit; pieces of it that do not touch are
+    /// joined by a tree path walked there and back (which adds no shift).
+    fn contractible_cycle(
+        &self,
+        edges: &[crate::graph::Edge],
+        k: usize,
+        terms: &[(usize, i64)],
+    ) -> Walk {
+        let mut chain: HashMap<usize, i64> = HashMap::new();
+        for (g, c) in std::iter::once((k, -1)).chain(terms.iter().copied()) {
+            for (edge, dir) in self.fundamental_cycle(edges, g) {
+                *chain.entry(edge).or_default() -= c * dir as i64;
+            }
+        }
+        let mut arcs: Vec<(usize, i8)> = Vec::new();
+        let mut keys: Vec<_> = chain.into_iter().filter(|&(_, m)| m != 0).collect();
+        keys.sort_unstable();
+        for (edge, m) in keys {
+            let dir = if m > 0 { 1 } else { -1 };
+            arcs.extend(std::iter::repeat_n((edge, dir), m.unsigned_abs() as usize));
+        }
+        // Join the pieces to the one through `k`'s first endpoint.
+        let start = edges[k].u;
+        let mut piece: HashMap<usize, usize> = HashMap::new();
+        fn root(piece: &mut HashMap<usize, usize>, x: usize) -> usize {
+            let p = *piece.entry(x).or_insert(x);
+            if p == x {
+                return x;
+            }
+            let r = root(piece, p);
+            piece.insert(x, r);
+            r
+        }
+        for &(edge, _) in &arcs {
+            let (a, b) = (
+                root(&mut piece, edges[edge].u),
+                root(&mut piece, edges[edge].v),
+            );
+            piece.insert(a, b);
+        }
+        let mut vertices: Vec<usize> = piece.keys().copied().collect();
+        vertices.sort_unstable();
+        for x in vertices {
+            let (rs, rx) = (root(&mut piece, start), root(&mut piece, x));
+            if rs != rx {
+                for (edge, dir) in oriented(edges, start, self.path(start, x)) {
+                    arcs.push((edge, dir));
+                    arcs.push((edge, -dir));
+                }
+                piece.insert(rx, rs);
+            }
+        }
+        euler_circuit(edges, &arcs, start, k)
     }
 
     /// The mod-2 sum of the fundamental cycles of the non-tree edges `members`: the unique
@@ -632,7 +729,7 @@ impl Forest {
     fn cycle_sum(&self, edges: &[crate::graph::Edge], members: &[usize]) -> Vec<usize> {
         let mut count: HashMap<usize, u32> = HashMap::new();
         for &k in members {
-            for e in self.fundamental_cycle(edges, k) {
+            for (e, _) in self.fundamental_cycle(edges, k) {
                 *count.entry(e).or_default() += 1;
             }
         }
@@ -644,4 +741,64 @@ impl Forest {
         cycle.sort_unstable();
         cycle
     }
+}
+
+/// A closed walk: edge indices in order, each with `+1` when walked from its first endpoint to
+/// its second (its shift counts positively) and `−1` against.
+type Walk = Vec<(usize, i8)>;
+
+/// Directions for a path of edges walked from vertex `from`.
+fn oriented(edges: &[crate::graph::Edge], from: usize, path: Vec<usize>) -> Walk {
+    let mut at = from;
+    path.into_iter()
+        .map(|k| {
+            let e = &edges[k];
+            if e.u == at {
+                at = e.v;
+                (k, 1)
+            } else {
+                at = e.u;
+                (k, -1)
+            }
+        })
+        .collect()
+}
+
+/// An Euler circuit of the balanced directed multigraph `arcs` (each an edge walked in a
+/// direction) through `start`, rotated to begin with the arc of `first` (Hierholzer).
+fn euler_circuit(
+    edges: &[crate::graph::Edge],
+    arcs: &[(usize, i8)],
+    start: usize,
+    first: usize,
+) -> Walk {
+    let ends = |&(k, dir): &(usize, i8)| {
+        let e = &edges[k];
+        if dir > 0 {
+            (e.u, e.v)
+        } else {
+            (e.v, e.u)
+        }
+    };
+    let mut out: HashMap<usize, Vec<usize>> = HashMap::new();
+    for (i, arc) in arcs.iter().enumerate().rev() {
+        out.entry(ends(arc).0).or_default().push(i);
+    }
+    let mut stack: Vec<(usize, Option<usize>)> = vec![(start, None)];
+    let mut circuit: Vec<usize> = Vec::with_capacity(arcs.len());
+    while let Some(&(at, via)) = stack.last() {
+        match out.get_mut(&at).and_then(Vec::pop) {
+            Some(i) => stack.push((ends(&arcs[i]).1, Some(i))),
+            None => {
+                stack.pop();
+                circuit.extend(via);
+            }
+        }
+    }
+    circuit.reverse();
+    let mut walk: Walk = circuit.into_iter().map(|i| arcs[i]).collect();
+    if let Some(p) = walk.iter().position(|&(k, dir)| k == first && dir > 0) {
+        walk.rotate_left(p);
+    }
+    walk
 }

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{betti_at, cycle_shift, edges_at};
+use common::{betti_at, edges_at, walk_shift};
 use graph_persistence::{persistence, Boundary, Edge, Options, Order, WeightedGraph};
 use proptest::prelude::*;
 
@@ -237,14 +237,13 @@ proptest! {
         for pair in &p.diagram(1).unwrap().pairs {
             let cycle = pair.cycle().unwrap();
             let cyc: Vec<Edge> = cycle.iter().map(|&k| edges[k]).collect();
-            // Closed, simple, and its shifts sum to the reported winding (up to orientation).
-            let total = cycle_shift(&cyc);
-            prop_assert!(total.is_some(), "not a simple closed cycle: {:?}", cycle);
-            let total = total.unwrap();
-            let w = pair.winding().unwrap();
-            let same = (0..2).all(|d| total[d] == w[d]);
-            let opposite = (0..2).all(|d| -total[d] == w[d]);
-            prop_assert!(same || opposite, "winding {:?} vs cycle shift {:?}", w, total);
+            // A closed walk whose shifts sum to the reported winding exactly.
+            let total = walk_shift(&edges, cycle, pair.cycle_directions().unwrap());
+            prop_assert!(total.is_ok(), "not a closed walk: {:?}: {:?}", cycle, total);
+            let (total, w) = (total.unwrap(), pair.winding().unwrap());
+            prop_assert_eq!(&total[..2], w, "cycle {:?}", cycle);
+            // It starts with its birth edge.
+            prop_assert_eq!(edges[cycle[0]].weight, pair.birth);
             // Within the complex at birth, and containing an edge born exactly then.
             prop_assert!(cyc.iter().all(|e| e.weight >= pair.birth));
             prop_assert!(cyc.iter().any(|e| e.weight == pair.birth));

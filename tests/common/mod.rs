@@ -338,3 +338,183 @@ fn real_rank(mut rows: Vec<Vec<f64>>, dim: usize) -> usize {
     }
     rank
 }
+
+/// The shift sum of a representative cycle given as a closed walk (edges with directions),
+/// after checking that consecutive edges meet and the walk returns to its start.
+pub fn walk_shift(edges: &[Edge], cycle: &[usize], directions: &[i8]) -> Result<[i32; 3], String> {
+    if cycle.is_empty() || cycle.len() != directions.len() {
+        return Err(format!(
+            "{} edges, {} directions",
+            cycle.len(),
+            directions.len()
+        ));
+    }
+    let ends = |k: usize, d: i8| {
+        let e = &edges[k];
+        if d > 0 {
+            (e.u, e.v, e.shift)
+        } else {
+            (e.v, e.u, e.shift.map(|c| -c))
+        }
+    };
+    let start = ends(cycle[0], directions[0]).0;
+    let mut at = start;
+    let mut total = [0; 3];
+    for (&k, &d) in cycle.iter().zip(directions) {
+        let (from, to, s) = ends(k, d);
+        if from != at {
+            return Err(format!("edge {k} leaves {from}, the walk is at {at}"));
+        }
+        for c in 0..3 {
+            total[c] += s[c];
+        }
+        at = to;
+    }
+    if at != start {
+        return Err(format!("the walk ends at {at}, not at its start {start}"));
+    }
+    Ok(total)
+}
+
+/// The order in which the library enters edges: by key (weight descending for superlevel),
+/// ties by input index.
+pub fn filtration_order(edges: &[Edge], order: Order) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..edges.len()).collect();
+    idx.sort_by(|&a, &b| {
+        let (wa, wb) = (edges[a].weight, edges[b].weight);
+        let by_key = match order {
+            Order::Superlevel => wb.total_cmp(&wa),
+            Order::Sublevel => wa.total_cmp(&wb),
+        };
+        by_key.then(a.cmp(&b))
+    });
+    idx
+}
+
+/// Windings of the cycles of the component of `x` in the subgraph of `present` edges: one per
+/// edge, against positions found by a breadth-first search of the cover (tree edges give 0;
+/// the others, the windings of their fundamental cycles, span the component's lattice).
+pub fn component_windings(n: usize, edges: &[Edge], present: &[usize], x: usize) -> Vec<[i64; 3]> {
+    let mut at: Vec<Option<[i64; 3]>> = vec![None; n];
+    at[x] = Some([0; 3]);
+    let mut queue = std::collections::VecDeque::from([x]);
+    let mut touched = vec![false; edges.len()];
+    while let Some(y) = queue.pop_front() {
+        let p = at[y].unwrap();
+        for &k in present {
+            let e = &edges[k];
+            let s = e.shift.map(|c| c as i64);
+            let (z, pz) = if e.u == y {
+                (e.v, [0, 1, 2].map(|c| p[c] + s[c]))
+            } else if e.v == y {
+                (e.u, [0, 1, 2].map(|c| p[c] - s[c]))
+            } else {
+                continue;
+            };
+            touched[k] = true;
+            if at[z].is_none() {
+                at[z] = Some(pz);
+                queue.push_back(z);
+            }
+        }
+    }
+    present
+        .iter()
+        .filter(|&&k| touched[k])
+        .map(|&k| {
+            let e = &edges[k];
+            let (pu, pv) = (at[e.u].unwrap(), at[e.v].unwrap());
+            [0, 1, 2].map(|c| pu[c] + e.shift[c] as i64 - pv[c])
+        })
+        .filter(|w| *w != [0; 3])
+        .collect()
+}
+
+fn gcd(a: i128, b: i128) -> i128 {
+    if b == 0 {
+        a.abs()
+    } else {
+        gcd(b, a % b)
+    }
+}
+
+fn det(m: &[[i128; 3]], r: usize) -> i128 {
+    match r {
+        1 => m[0][0],
+        2 => m[0][0] * m[1][1] - m[0][1] * m[1][0],
+        _ => {
+            m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+                - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+                + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+        }
+    }
+}
+
+fn subsets(m: usize, r: usize) -> Vec<Vec<usize>> {
+    if r == 0 {
+        return vec![vec![]];
+    }
+    (r - 1..m)
+        .flat_map(|last| {
+            subsets(last, r - 1).into_iter().map(move |mut s| {
+                s.push(last);
+                s
+            })
+        })
+        .collect()
+}
+
+/// A lattice's invariants from a generating set, without any normal form: its rank `r` (the
+/// largest size of a non-zero minor) and the gcd of its `r × r` minors (which no unimodular
+/// change of generators alters). For lattices `A ⊆ B` of one rank, `[B : A]` is the ratio of
+/// the gcds, so `A = B` exactly when rank and gcd agree.
+pub fn lattice_invariants(generators: &[[i64; 3]]) -> (usize, i128) {
+    for r in (1..=3).rev() {
+        let mut g = 0i128;
+        for rows in subsets(generators.len(), r) {
+            for cols in subsets(3, r) {
+                let mut m = [[0i128; 3]; 3];
+                for (i, &a) in rows.iter().enumerate() {
+                    for (j, &b) in cols.iter().enumerate() {
+                        m[i][j] = generators[a][b] as i128;
+                    }
+                }
+                g = gcd(g, det(&m, r));
+            }
+        }
+        if g != 0 {
+            return (r, g);
+        }
+    }
+    (0, 1)
+}
+
+/// Brute force: the birth values of the loops that wind, i.e. whose birth enlarges the
+/// lattice of their component's windings; and of those whose birth raises its rank.
+pub fn winding_births(n: usize, edges: &[Edge], order: Order) -> (Vec<f64>, Vec<f64>) {
+    let mut present: Vec<usize> = Vec::new();
+    let (mut grows, mut raises) = (Vec::new(), Vec::new());
+    for k in filtration_order(edges, order) {
+        let e = &edges[k];
+        let mut parent: Vec<usize> = (0..n).collect();
+        for &j in &present {
+            let (a, b) = (find(&mut parent, edges[j].u), find(&mut parent, edges[j].v));
+            parent[a] = b;
+        }
+        let closes = find(&mut parent, e.u) == find(&mut parent, e.v);
+        let before = lattice_invariants(&component_windings(n, edges, &present, e.u));
+        present.push(k);
+        if closes {
+            let after = lattice_invariants(&component_windings(n, edges, &present, e.u));
+            if after != before {
+                grows.push(e.weight);
+            }
+            if after.0 > before.0 {
+                raises.push(e.weight);
+            }
+        }
+    }
+    grows.sort_by(f64::total_cmp);
+    raises.sort_by(f64::total_cmp);
+    (grows, raises)
+}
