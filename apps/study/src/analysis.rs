@@ -82,8 +82,13 @@ pub struct BoundaryResult {
     pub beta1_end: usize,
     /// Points of the dimension-1 diagram.
     pub loops: usize,
-    /// Of those, loops with a non-zero winding vector (periodic only; 0 under open).
+    /// Of those, loops that wind: births that gave their component a winding it did not hold
+    /// (periodic only; 0 under open). A property of the network, not of the algorithm.
     pub winding_loops: usize,
+    /// Periodic only: the winding rank at the floor, the most independent directions in which
+    /// one component wraps the box (0 under open).
+    #[serde(default)]
+    pub winding_rank: usize,
     /// Periodic only: thresholds at which the winding rank reaches 1, 2(, 3), and at which each
     /// axis is first spanned (`None`: never above the floor).
     pub spanning: Option<Spanning>,
@@ -190,7 +195,7 @@ pub fn analyse_frame(
         })?;
         let d1 = p.diagrams.get(1);
         let loops = d1.map_or(0, |d| d.pairs.len());
-        let winding_loops = d1.map_or(0, |d| d.pairs.iter().filter(|q| q.winds()).count());
+        let winding_loops = p.winding_loops();
         let beta0_end = p.diagrams.first().map_or(0, |d| d.essential_count());
         let beta1_end = d1.map_or(0, |d| d.essential_count());
         results.push(BoundaryResult {
@@ -203,6 +208,9 @@ pub fn analyse_frame(
             beta1_end,
             loops,
             winding_loops,
+            winding_rank: p.spanning.as_ref().map_or(0, |s| {
+                s.rank_thresholds.iter().filter(|t| t.is_some()).count()
+            }),
             spanning: p.spanning.clone(),
             beta0: {
                 let c = p.betti_curve(0);

@@ -1,12 +1,12 @@
 //! The boundary study: for the same frames, τ0/N and τ1/N under the open convention and under
-//! the periodic quotient, against σ̃ and N, with the fraction of loops that wind; and a plain
+//! the periodic quotient, against σ̃ and N, with how the network winds (winding loops per
+//! component, the winding rank at the floor, the first spanning threshold); and a plain
 //! statement of whether the per-particle values drift with N.
 //!
-//! The claim under test (PHYSICS.md): under `open`, τ0/N falls and τ1/N rises with N (the
-//! paper's observation); under `periodic` they do not drift. A drift is called significant
-//! when the change between the smallest and largest N exceeds twice the combined standard
-//! error, with frames treated as independent samples — which they are not (consecutive frames
-//! are correlated), so the test overstates significance; the table gives the numbers.
+//! The claim under test: under `open`, τ0/N falls and τ1/N rises with N (the paper's
+//! observation); under `periodic` they do not drift. A drift is called significant when the
+//! change between the smallest and largest N exceeds twice the combined standard error, each
+//! error from block averaging over the frames (consecutive frames are correlated).
 
 use crate::stats::Stat;
 use serde::Serialize;
@@ -31,8 +31,13 @@ pub struct BoundaryRow {
     pub open_tau1: Stat,
     /// τ1/N periodic.
     pub periodic_tau1: Stat,
-    /// Fraction of loops that wind (periodic).
-    pub winding_fraction: Stat,
+    /// Winding loops per component at the floor (periodic).
+    pub winding_per_component: Stat,
+    /// The winding rank at the floor (periodic).
+    pub winding_rank: Stat,
+    /// The threshold F at which the windings first reach rank 1 (periodic; frames that never
+    /// reach it left out).
+    pub span_rank1: Stat,
 }
 
 /// Verdict for one quantity at one σ̃.
@@ -57,14 +62,6 @@ pub struct Drift {
 /// Reads one statistic of a boundary row.
 type StatOf = fn(&BoundaryRow) -> &Stat;
 
-fn se(s: &Stat) -> f64 {
-    if s.n > 1 {
-        s.s() / (s.n as f64).sqrt()
-    } else {
-        f64::NAN
-    }
-}
-
 /// The drifts from smallest to largest N at every stress with at least two sizes.
 pub fn drifts(rows: &[BoundaryRow]) -> Vec<Drift> {
     let mut stresses: Vec<f64> = rows.iter().map(|r| r.stress).collect();
@@ -87,7 +84,7 @@ pub fn drifts(rows: &[BoundaryRow]) -> Vec<Drift> {
         for (q, bnd, f) in pick {
             let (sa, sb) = (f(a), f(b));
             let d = sb.m() - sa.m();
-            let err = (se(sa).powi(2) + se(sb).powi(2)).sqrt();
+            let err = (sa.e().powi(2) + sb.e().powi(2)).sqrt();
             out.push(Drift {
                 quantity: q.into(),
                 boundary: bnd.into(),
@@ -105,23 +102,26 @@ pub fn drifts(rows: &[BoundaryRow]) -> Vec<Drift> {
 /// The table as Markdown.
 pub fn table_markdown(rows: &[BoundaryRow]) -> String {
     let mut s = String::from(
-        "| d | φ | σ̃ | N | τ0/N open | τ0/N periodic | τ1/N open | τ1/N periodic | winding fraction | frames |\n\
-         |---|---|---|---|---|---|---|---|---|---|\n",
+        "| d | φ | σ̃ | N | τ0/N open | τ0/N periodic | τ1/N open | τ1/N periodic | winding loops per component | winding rank | F at rank 1 | frames (effective) |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} ({:.0}) |",
             r.dim,
             r.phi,
             r.stress,
             r.particles,
-            r.open_tau0.show(4),
-            r.periodic_tau0.show(4),
-            r.open_tau1.show(4),
-            r.periodic_tau1.show(4),
-            r.winding_fraction.show(4),
-            r.open_tau0.n
+            r.open_tau0.show_error(4),
+            r.periodic_tau0.show_error(4),
+            r.open_tau1.show_error(4),
+            r.periodic_tau1.show_error(4),
+            r.winding_per_component.show_error(3),
+            r.winding_rank.show_error(2),
+            r.span_rank1.show_error(3),
+            r.open_tau0.n,
+            r.periodic_tau1.effective_n()
         );
     }
     s
@@ -131,12 +131,14 @@ pub fn table_markdown(rows: &[BoundaryRow]) -> String {
 pub fn table_csv(rows: &[BoundaryRow]) -> String {
     let mut s = String::from(
         "dim,phi,stress,particles,frames,open_tau0_per_n,open_tau0_per_n_std,periodic_tau0_per_n,periodic_tau0_per_n_std,\
-         open_tau1_per_n,open_tau1_per_n_std,periodic_tau1_per_n,periodic_tau1_per_n_std,winding_fraction,winding_fraction_std\n",
+         open_tau1_per_n,open_tau1_per_n_std,periodic_tau1_per_n,periodic_tau1_per_n_std,\
+         open_tau0_per_n_err,periodic_tau0_per_n_err,open_tau1_per_n_err,periodic_tau1_per_n_err,\
+         winding_loops_per_component,winding_loops_per_component_err,winding_rank,span_rank1,span_rank1_err\n",
     );
     for r in rows {
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.dim,
             r.phi,
             r.stress,
@@ -150,8 +152,15 @@ pub fn table_csv(rows: &[BoundaryRow]) -> String {
             r.open_tau1.s(),
             r.periodic_tau1.m(),
             r.periodic_tau1.s(),
-            r.winding_fraction.m(),
-            r.winding_fraction.s()
+            r.open_tau0.e(),
+            r.periodic_tau0.e(),
+            r.open_tau1.e(),
+            r.periodic_tau1.e(),
+            r.winding_per_component.m(),
+            r.winding_per_component.e(),
+            r.winding_rank.m(),
+            r.span_rank1.m(),
+            r.span_rank1.e()
         );
     }
     s
@@ -220,8 +229,8 @@ pub fn verdict(rows: &[BoundaryRow]) -> String {
         "\nSummary: under `open`, τ0/N falls significantly with N at {o0} of {n0} stresses and τ1/N rises \
          significantly at {o1} of {n1} (the paper's observation predicts all). Under `periodic`, {p_drift} of \
          {p_total} (quantity, stress) cases drift significantly (the claim predicts none). \
-         Significance: |change| > 2 combined standard errors, frames taken as independent (they are \
-         correlated, so this overstates significance)."
+         Significance: |change| > 2 combined standard errors, each from block averaging over the \
+         correlated frames."
     );
     s
 }
@@ -235,6 +244,7 @@ mod tests {
             mean: Some(m),
             std: Some(sd),
             n,
+            sem: Some(sd / (n as f64).sqrt()),
         }
     }
 
@@ -249,7 +259,9 @@ mod tests {
             periodic_tau0: st(0.5, 0.01, 100),
             open_tau1: st(o1, 0.01, 100),
             periodic_tau1: st(0.2, 0.01, 100),
-            winding_fraction: st(0.1, 0.01, 100),
+            winding_per_component: st(0.1, 0.01, 100),
+            winding_rank: st(1.0, 0.0, 100),
+            span_rank1: st(0.3, 0.01, 100),
         };
         let rows = vec![row(500, 0.6, 0.10), row(2000, 0.5, 0.15)];
         let d = drifts(&rows);

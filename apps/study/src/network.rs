@@ -91,7 +91,7 @@ pub struct ConventionAverages {
     /// Frames averaged.
     pub frames: usize,
     /// Named statistics (`tau0`, `tau1`, `tau0_per_n`, `tau1_per_n`, `edges`, `beta0_end`,
-    /// `beta1_end`, `loops`, `winding_loops`, `winding_fraction`, `span_rank1..3`,
+    /// `beta1_end`, `loops`, `winding_loops`, `winding_loops_per_component`, `winding_rank`, `span_rank1..3`,
     /// `span_x/y/z`).
     pub stats: BTreeMap<String, Stat>,
     /// Fraction of the averaged frames in which each spanning event happened above the floor
@@ -309,7 +309,11 @@ fn columns() -> BTreeMap<String, String> {
     put("loops", "points in the dimension-1 diagram");
     put(
         "winding_loops",
-        "dimension-1 points with a non-zero winding vector (periodic only)",
+        "loops that wind: births that enlarged their component's winding lattice (periodic only)",
+    );
+    put(
+        "winding_rank",
+        "the largest winding rank of one component at the floor (periodic only)",
     );
     put("span_rank1..3", "threshold F at which the network's windings first reach rank k (periodic only; empty: never)");
     put(
@@ -323,7 +327,7 @@ fn columns() -> BTreeMap<String, String> {
 fn write_persistence_csv(path: &Path, results: &[FrameResult]) -> Result<(), NetworkError> {
     let mut s = String::from(
         "frame,strain,boundary,edges,tau0,tau1,particles,contacts,frictional,crossing,excluded_edges,\
-         beta0_end,beta1_end,loops,winding_loops,span_rank1,span_rank2,span_rank3,span_x,span_y,span_z\n",
+         beta0_end,beta1_end,loops,winding_loops,winding_rank,span_rank1,span_rank2,span_rank3,span_x,span_y,span_z\n",
     );
     for r in results {
         for b in &r.results {
@@ -334,7 +338,7 @@ fn write_persistence_csv(path: &Path, results: &[FrameResult]) -> Result<(), Net
             let axes = b.spanning.as_ref().map(|s| &s.axis_thresholds);
             let _ = writeln!(
                 s,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 r.frame,
                 r.strain,
                 b.boundary,
@@ -350,6 +354,7 @@ fn write_persistence_csv(path: &Path, results: &[FrameResult]) -> Result<(), Net
                 b.beta1_end,
                 b.loops,
                 b.winding_loops,
+                b.winding_rank,
                 span(ranks, 0),
                 span(ranks, 1),
                 span(ranks, 2),
@@ -466,12 +471,18 @@ pub fn averages(results: &[FrameResult], facts: &RunFacts, transient: f64, run: 
             "winding_loops",
             rows.iter().map(|r| r.winding_loops as f64).collect(),
         );
+        // Invariants of the network (unlike the fraction of loops whose fundamental cycle
+        // winds, which measured the spanning forest).
         put(
-            "winding_fraction",
+            "winding_loops_per_component",
             rows.iter()
-                .filter(|r| r.loops > 0)
-                .map(|r| r.winding_loops as f64 / r.loops as f64)
+                .filter(|r| r.beta0_end > 0)
+                .map(|r| r.winding_loops as f64 / r.beta0_end as f64)
                 .collect(),
+        );
+        put(
+            "winding_rank",
+            rows.iter().map(|r| r.winding_rank as f64).collect(),
         );
         let mut spanning_fraction = BTreeMap::new();
         for (names, pick) in [(SPAN_RANK, 0usize), (SPAN_AXIS, 1usize)] {

@@ -870,8 +870,8 @@ fn fig3_one_frame(
             "The frame of figure 2b: β0(F) and β1(F) (left; the drawn thresholds marked), and its β0 and \
              β1 persistence diagrams (birth > death in the superlevel filtration; essential classes, closed at \
              the floor F = 0 for τ, drawn below the axis). Open convention: τ0 = {:.3}, τ1 = {:.3}; periodic: \
-             τ0 = {:.3}, τ1 = {:.3}, {} of {} loops wind.",
-            o.tau0, o.tau1, q.tau0, q.tau1, q.winding_loops, q.loops
+             τ0 = {:.3}, τ1 = {:.3}, {} of {} loops wind (winding rank {} at the floor).",
+            o.tau0, o.tau1, q.tau0, q.tau1, q.winding_loops, q.loops, q.winding_rank
         ),
     )])
 }
@@ -1383,7 +1383,9 @@ pub fn boundary_rows(points: &[PointData]) -> Vec<BoundaryRow> {
                 periodic_tau0: a.get("periodic", "tau0_per_n"),
                 open_tau1: a.get("open", "tau1_per_n"),
                 periodic_tau1: a.get("periodic", "tau1_per_n"),
-                winding_fraction: a.get("periodic", "winding_fraction"),
+                winding_per_component: a.get("periodic", "winding_loops_per_component"),
+                winding_rank: a.get("periodic", "winding_rank"),
+                span_rank1: a.get("periodic", "span_rank1"),
             });
         }
     }
@@ -1410,7 +1412,7 @@ pub fn boundary_figure(rows: &[BoundaryRow], out: &Path, stem: &str) -> Result<(
                         .iter()
                         .map(|r| (r.particles as f64, pick(r).m()))
                         .collect(),
-                    y_err: Some(at.iter().map(|r| pick(r).s()).collect()),
+                    y_err: Some(at.iter().map(|r| pick(r).e()).collect()),
                     color: c,
                     line: true,
                     markers: true,
@@ -1423,7 +1425,7 @@ pub fn boundary_figure(rows: &[BoundaryRow], out: &Path, stem: &str) -> Result<(
     c0.extend(series_vs_n(|r| r.periodic_tau0, false, "periodic"));
     let mut c1 = series_vs_n(|r| r.open_tau1, true, "open");
     c1.extend(series_vs_n(|r| r.periodic_tau1, false, "periodic"));
-    let wind = series_vs_n(|r| r.winding_fraction, false, "periodic");
+    let wind = series_vs_n(|r| r.winding_per_component, false, "periodic");
     let head = rows.first().map_or(String::new(), |r| {
         let sym = if r.dim == 2 { "φ_A" } else { "φ" };
         format!("{}D, {sym} = {}", r.dim, r.phi)
@@ -1438,7 +1440,7 @@ pub fn boundary_figure(rows: &[BoundaryRow], out: &Path, stem: &str) -> Result<(
             Chart {
                 title: "τ0/N vs N".into(),
                 x_label: "particles N".into(),
-                y_label: "τ0/N (mean ± std over frames)".into(),
+                y_label: "τ0/N (mean ± standard error)".into(),
                 log_x: true,
                 series: c0,
                 ..Default::default()
@@ -1446,15 +1448,15 @@ pub fn boundary_figure(rows: &[BoundaryRow], out: &Path, stem: &str) -> Result<(
             Chart {
                 title: "τ1/N vs N".into(),
                 x_label: "particles N".into(),
-                y_label: "τ1/N (mean ± std over frames)".into(),
+                y_label: "τ1/N (mean ± standard error)".into(),
                 log_x: true,
                 series: c1,
                 ..Default::default()
             },
             Chart {
-                title: "Fraction of loops that wind".into(),
+                title: "Winding loops per component".into(),
                 x_label: "particles N".into(),
-                y_label: "winding loops / all loops".into(),
+                y_label: "winding loops / components at F = 0".into(),
                 log_x: true,
                 series: wind,
                 ..Default::default()
@@ -1491,9 +1493,9 @@ fn fig9_boundary(points: &[PointData], out: &Path) -> Result<Vec<FigureEntry>, S
             "9",
             &stem,
             format!(
-                "Boundary study ({d}D, φ = {phi}): τ0/N, τ1/N and the fraction of winding loops against N for \
-                 each σ̃, open (dashed) vs periodic (solid), mean ± std over frames after the transient; table \
-                 in {stem}.csv and below.\n\n{}\n{}",
+                "Boundary study ({d}D, φ = {phi}): τ0/N, τ1/N and the winding loops per component against N \
+                 for each σ̃, open (dashed) vs periodic (solid), mean ± standard error over frames after the \
+                 transient (block averaging: frames are correlated); table in {stem}.csv and below.\n\n{}\n{}",
                 table_markdown(rs),
                 verdict(rs)
             ),

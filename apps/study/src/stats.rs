@@ -3,8 +3,12 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Mean, sample standard deviation (n − 1 in the denominator; 0 for a single value) and count.
-/// Non-finite inputs are ignored; with no values mean and std are `None`.
+/// Mean, sample standard deviation (n − 1 in the denominator; 0 for a single value), count,
+/// and the standard error of the mean with the samples' correlation accounted for (block
+/// averaging). Non-finite inputs are ignored; with no values mean and std are `None`.
+///
+/// The values are a time series (frames in strain order): consecutive frames 0.01 strain
+/// apart are strongly correlated, so `std/√n` would understate the error several times.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Stat {
     /// Mean over the values.
@@ -13,10 +17,42 @@ pub struct Stat {
     pub std: Option<f64>,
     /// Number of values used.
     pub n: usize,
+    /// Standard error of the mean by block averaging (see [`block_error`]); `None` with fewer
+    /// than two values.
+    #[serde(default)]
+    pub sem: Option<f64>,
+}
+
+/// The smallest number of blocks a blocking level may have to be trusted.
+const MIN_BLOCKS: usize = 8;
+
+/// Standard error of the mean of a correlated series by block averaging (Flyvbjerg and
+/// Petersen): average neighbouring pairs repeatedly; at each level the blocks' spread gives an
+/// estimate that grows with the block length until blocks are longer than the correlation,
+/// then stays flat. Returns the largest estimate among levels with at least [`MIN_BLOCKS`]
+/// blocks (the plateau, or a lower bound when the series is too short to reach it), and never
+/// less than the independent-samples error. `None` with fewer than two values.
+pub fn block_error(values: &[f64]) -> Option<f64> {
+    let n = values.len();
+    if n < 2 {
+        return None;
+    }
+    let naive = |v: &[f64]| {
+        let m = v.iter().sum::<f64>() / v.len() as f64;
+        let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64;
+        (var / v.len() as f64).sqrt()
+    };
+    let mut best = naive(values);
+    let mut level: Vec<f64> = values.to_vec();
+    while level.len() / 2 >= MIN_BLOCKS {
+        level = level.chunks_exact(2).map(|p| 0.5 * (p[0] + p[1])).collect();
+        best = best.max(naive(&level));
+    }
+    Some(best)
 }
 
 impl Stat {
-    /// The statistics of `values` (non-finite ones skipped).
+    /// The statistics of `values` (non-finite ones skipped), taken as a series in time order.
     pub fn of(values: impl IntoIterator<Item = f64>) -> Stat {
         let v: Vec<f64> = values.into_iter().filter(|x| x.is_finite()).collect();
         let n = v.len();
@@ -33,6 +69,20 @@ impl Stat {
             mean: Some(mean),
             std: Some(std),
             n,
+            sem: block_error(&v),
+        }
+    }
+
+    /// Standard error of the mean (correlation accounted for) or NaN.
+    pub fn e(&self) -> f64 {
+        self.sem.unwrap_or(f64::NAN)
+    }
+
+    /// The effective number of independent samples, `(std / sem)²` (NaN without an error).
+    pub fn effective_n(&self) -> f64 {
+        match (self.std, self.sem) {
+            (Some(s), Some(e)) if e > 0.0 => (s / e).powi(2),
+            _ => f64::NAN,
         }
     }
 
@@ -60,6 +110,15 @@ impl Stat {
             (Some(m), Some(d)) => format!("{:.*} ± {:.*}", digits, tidy(m), digits, tidy(d)),
             _ => "–".into(),
         }
+    }
+
+    /// `mean ± standard error` with `digits` decimals (correlation accounted for), or "–".
+    pub fn show_error(&self, digits: usize) -> String {
+        Stat {
+            std: self.sem.or(self.std.map(|_| 0.0)),
+            ..*self
+        }
+        .show(digits)
     }
 }
 
@@ -169,6 +228,42 @@ mod tests {
         assert_eq!(s.std, Some(1.0));
         assert_eq!(Stat::of([]).mean, None);
         assert_eq!(Stat::of([5.0]).std, Some(0.0));
+    }
+
+    /// An AR(1) series `x_t = a x_{t−1} + noise` has integrated correlation time
+    /// `(1 + a)/(1 − a)`: its mean's error is that factor's square root above `std/√n`.
+    #[test]
+    fn block_error_sees_the_correlation_of_an_ar1_series() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let a: f64 = 0.9;
+        let mut x = 0.0;
+        let series: Vec<f64> = (0..1 << 16)
+            .map(|_| {
+                x = a * x + rng.gen_range(-1.0..1.0);
+                x
+            })
+            .collect();
+        let s = Stat::of(series.iter().copied());
+        let naive = s.s() / (s.n as f64).sqrt();
+        let ratio = s.e() / naive;
+        let expected = ((1.0 + a) / (1.0 - a)).sqrt(); // √19 ≈ 4.36
+        assert!(
+            (ratio / expected - 1.0).abs() < 0.15,
+            "ratio {ratio}, expected {expected}"
+        );
+        let n_eff = s.effective_n();
+        assert!(
+            (n_eff / (s.n as f64 / 19.0) - 1.0).abs() < 0.3,
+            "n_eff {n_eff}"
+        );
+        // Independent samples: blocking finds no correlation to add.
+        let white: Vec<f64> = (0..1 << 14).map(|_| rng.gen_range(-1.0..1.0)).collect();
+        let w = Stat::of(white);
+        let r = w.e() / (w.s() / (w.n as f64).sqrt());
+        assert!((1.0..1.25).contains(&r), "white noise ratio {r}");
+        assert_eq!(block_error(&[1.0]), None);
+        assert_eq!(Stat::of([1.0, 3.0]).e(), 1.0);
     }
 
     #[test]

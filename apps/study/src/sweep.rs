@@ -478,7 +478,7 @@ impl Sweep {
         let mut s = String::from(
             "index,dim,phi,particles,stress,boundary,frames,tau0_mean,tau0_std,tau1_mean,tau1_std,\
              tau0_per_n_mean,tau0_per_n_std,tau1_per_n_mean,tau1_per_n_std,edges_mean,loops_mean,\
-             winding_fraction_mean,winding_fraction_std,span_rank1_mean,span_rank1_fraction,shear_rate_mean,eta_r\n",
+             winding_loops_mean,winding_loops_per_component_mean,winding_rank_mean,span_rank1_mean,span_rank1_fraction,shear_rate_mean,eta_r\n",
         );
         let f = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x}"));
         for p in &self.manifest.points {
@@ -494,7 +494,7 @@ impl Sweep {
                 let g = |k: &str| c.stats.get(k).copied().unwrap_or_default();
                 let _ = writeln!(
                     s,
-                    "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                    "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                     p.index,
                     p.dim,
                     p.phi,
@@ -512,8 +512,9 @@ impl Sweep {
                     f(g("tau1_per_n").std),
                     f(g("edges").mean),
                     f(g("loops").mean),
-                    f(g("winding_fraction").mean),
-                    f(g("winding_fraction").std),
+                    f(g("winding_loops").mean),
+                    f(g("winding_loops_per_component").mean),
+                    f(g("winding_rank").mean),
                     f(g("span_rank1").mean),
                     f(c.spanning_fraction.get("span_rank1").copied()),
                     f(avg.rheology.as_ref().and_then(|r| r.shear_rate.mean)),
