@@ -8,6 +8,7 @@ pub mod convert;
 pub mod network;
 pub mod paired;
 pub mod plot;
+pub mod points;
 pub mod presets;
 pub mod report;
 pub mod rheology;

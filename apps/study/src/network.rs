@@ -468,6 +468,13 @@ pub fn averages(results: &[FrameResult], facts: &RunFacts, transient: f64, run: 
         );
         put("loops", rows.iter().map(|r| r.loops as f64).collect());
         put(
+            "frictional_fraction",
+            kept.iter()
+                .filter(|r| r.counts.contacts > 0)
+                .map(|r| r.counts.frictional as f64 / r.counts.contacts as f64)
+                .collect(),
+        );
+        put(
             "winding_loops",
             rows.iter().map(|r| r.winding_loops as f64).collect(),
         );
@@ -531,38 +538,38 @@ pub fn averages(results: &[FrameResult], facts: &RunFacts, transient: f64, run: 
 }
 
 fn write_averages_csv(path: &Path, avg: &Averages) -> Result<(), NetworkError> {
-    let mut s = String::from("boundary,quantity,mean,std,n\n");
+    let mut s = String::from("boundary,quantity,mean,std,n,sem\n");
+    let mut row = |group: &str, name: &str, st: &Stat| {
+        let _ = writeln!(
+            s,
+            "{group},{name},{},{},{},{}",
+            opt(st.mean),
+            opt(st.std),
+            st.n,
+            opt(st.sem)
+        );
+    };
     for c in &avg.conventions {
         for (k, st) in &c.stats {
-            let _ = writeln!(
-                s,
-                "{},{},{},{},{}",
-                c.boundary,
-                k,
-                opt(st.mean),
-                opt(st.std),
-                st.n
-            );
+            row(&c.boundary, k, st);
         }
+    }
+    if let Some(r) = &avg.rheology {
+        row("rheology", "shear_rate", &r.shear_rate);
+        row("rheology", "viscosity_rows", &r.viscosity_rows);
+    }
+    for c in &avg.conventions {
         for (k, f) in &c.spanning_fraction {
-            let _ = writeln!(s, "{},{}_fraction,{},,{}", c.boundary, k, f, c.frames);
+            let _ = writeln!(s, "{},{}_fraction,{},,{},", c.boundary, k, f, c.frames);
         }
     }
     if let Some(r) = &avg.rheology {
         let _ = writeln!(
             s,
-            "rheology,shear_rate,{},{},{}",
-            opt(r.shear_rate.mean),
-            opt(r.shear_rate.std),
-            r.shear_rate.n
-        );
-        let _ = writeln!(s, "rheology,eta_r,{},,{}", opt(r.eta_r), r.shear_rate.n);
-        let _ = writeln!(
-            s,
-            "rheology,viscosity_rows,{},{},{}",
-            opt(r.viscosity_rows.mean),
-            opt(r.viscosity_rows.std),
-            r.viscosity_rows.n
+            "rheology,eta_r,{},,{},{}",
+            opt(r.eta_r),
+            r.shear_rate.n,
+            opt(r.eta_r_err)
         );
     }
     write_file(path, &s)

@@ -275,6 +275,13 @@ pub fn make_report(dir: &Path) -> Result<ReportSummary, ReportError> {
         notes,
         ..Default::default()
     };
+    let table = out.join("points.csv");
+    crate::network::write_atomic(&table, crate::points::points_csv(&points).as_bytes()).map_err(
+        |e| ReportError::Io {
+            path: table.clone(),
+            message: e.to_string(),
+        },
+    )?;
     if points.is_empty() {
         rep.missing
             .push("every figure: no complete state point was found".into());

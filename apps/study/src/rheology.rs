@@ -50,6 +50,10 @@ pub struct RheologySummary {
     pub viscosity_rows: Stat,
     /// `σ̃ / ⟨γ̇⟩` (the stress-controlled protocol's η_r), when the stress is known.
     pub eta_r: Option<f64>,
+    /// Standard error of `eta_r`, from the block-averaged error of `⟨γ̇⟩` (first order:
+    /// `η_r · sem(γ̇)/⟨γ̇⟩`).
+    #[serde(default)]
+    pub eta_r_err: Option<f64>,
 }
 
 impl RheologySeries {
@@ -65,11 +69,16 @@ impl RheologySeries {
             (Some(s), Some(g)) if g > 0.0 => Some(s / g),
             _ => None,
         };
+        let eta_r_err = match (eta_r, shear_rate.mean, shear_rate.sem) {
+            (Some(e), Some(g), Some(se)) => Some(e * se / g),
+            _ => None,
+        };
         RheologySummary {
             transient,
             shear_rate,
             viscosity_rows,
             eta_r,
+            eta_r_err,
         }
     }
 }

@@ -41,6 +41,44 @@ fn report_of_a_tiny_sweep_has_every_figure() {
     assert!(md.contains("![Figure 9](fig9_boundary.png)"));
     assert!(md.contains("SYNTHETIC"), "the report names the simulator");
     assert!(md.contains("Transient"));
+
+    // points.csv: one row per state point, the campaign's columns, errors beside means.
+    let table = std::fs::read_to_string(rep.dir.join("points.csv")).unwrap();
+    let mut lines = table.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for c in [
+        "dim",
+        "particles",
+        "phi",
+        "stress",
+        "strain",
+        "fidelity",
+        "outcome",
+        "eta_r",
+        "eta_r_err",
+        "frictional_fraction",
+        "tau0_per_n_open",
+        "tau0_per_n_open_err",
+        "tau0_per_n_periodic",
+        "tau0_per_n_periodic_err",
+        "tau1_per_n_open",
+        "tau1_per_n_open_err",
+        "tau1_per_n_periodic",
+        "tau1_per_n_periodic_err",
+    ] {
+        assert!(header.contains(&c), "column {c} missing from {header:?}");
+    }
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 7, "{table}");
+    let col = |name: &str| header.iter().position(|c| *c == name).unwrap();
+    for r in &rows {
+        assert!(r.len() >= header.len(), "{r:?}");
+        let mean: f64 = r[col("tau0_per_n_periodic")].parse().unwrap();
+        let err: f64 = r[col("tau0_per_n_periodic_err")].parse().unwrap();
+        assert!(mean > 0.0 && err >= 0.0 && err < mean, "{r:?}");
+    }
+    assert_eq!(rows[0][col("dim")], "2");
+    assert_eq!(rows[0][col("particles")], "16");
 }
 
 #[test]
