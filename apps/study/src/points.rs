@@ -23,6 +23,11 @@ fn text(s: &str) -> String {
     format!("\"{}\"", s.replace('"', "\"\""))
 }
 
+/// How the point's run ended. Every point the report collects has finished its run.
+fn outcome(_: &PointData) -> &'static str {
+    "finished"
+}
+
 /// The table, points sorted by (dimension, N, φ, σ̃).
 pub fn points_csv(points: &[PointData]) -> String {
     let mut sorted: Vec<&PointData> = points.iter().collect();
@@ -57,7 +62,7 @@ pub fn points_csv(points: &[PointData]) -> String {
             p.point.stress,
             p.settings.strain,
             p.settings.fidelity,
-            "finished",
+            outcome(p),
             num(rheo.and_then(|r| r.eta_r)),
             num(rheo.and_then(|r| r.eta_r_err)),
             num(ff.mean),
