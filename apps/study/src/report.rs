@@ -13,7 +13,7 @@ use crate::plot::{
     density_color, save, txt, Chart, Figure, Legend, OrPlot, Panels, PlotError, RefLine, Series,
 };
 use crate::source::load_run;
-use crate::stats::{critical_fit, Stat};
+use crate::stats::{critical_fit_with_errors, CriticalInterval, FitPoint, Stat};
 use crate::sweep::{PointStatus, StatePoint, Sweep, SweepSettings};
 use graph_persistence::PeriodicBox;
 use plotters::coord::Shift;
@@ -1167,25 +1167,39 @@ fn fig7_viscosity_topology(points: &[PointData], out: &Path) -> Result<Vec<Figur
             .find(|(d, _)| *d == dim)
             .map_or(f64::NAN, |x| x.1);
         for (c, b) in ["open", "periodic"].iter().enumerate() {
-            let xy: Vec<(f64, f64)> = pts
+            let fit_points: Vec<FitPoint> = pts
                 .iter()
                 .map(|p| {
-                    (
-                        p.averages.get(b, "tau1_per_n").m(),
-                        eta(p).unwrap_or(f64::NAN),
-                    )
+                    let tau = p.averages.get(b, "tau1_per_n");
+                    FitPoint {
+                        t: tau.m(),
+                        t_err: tau.e(),
+                        eta: eta(p).unwrap_or(f64::NAN),
+                        eta_err: p
+                            .averages
+                            .rheology
+                            .as_ref()
+                            .and_then(|r| r.eta_r_err)
+                            .unwrap_or(f64::NAN),
+                    }
                 })
                 .collect();
+            let xy: Vec<(f64, f64)> = fit_points.iter().map(|p| (p.t, p.eta)).collect();
             left.push(Series {
                 label: b.to_string(),
                 points: xy.clone(),
-                y_err: None,
+                y_err: Some(fit_points.iter().map(|p| p.eta_err).collect()),
                 color: c,
                 markers: true,
                 ..Default::default()
             });
-            match critical_fit(&xy) {
-                Some(fit) => {
+            match critical_fit_with_errors(&fit_points, 1000, 1) {
+                Some(CriticalInterval {
+                    fit,
+                    exponent_95,
+                    tau1_j_95,
+                    ..
+                }) => {
                     let shifted: Vec<(f64, f64)> =
                         xy.iter().map(|&(t, e)| (fit.tau1_j - t, e)).collect();
                     let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
@@ -1217,8 +1231,16 @@ fn fig7_viscosity_topology(points: &[PointData], out: &Path) -> Result<Vec<Figur
                         ..Default::default()
                     });
                     captions.push(format!(
-                        "{dim}D {b}: fitted exponent {:.2} (paper −1.8), τ1^J/N = {:.3} (paper {paper_j}), r² = {:.3}, {} points",
-                        fit.exponent, fit.tau1_j, fit.r2, fit.points
+                        "{dim}D {b}: fitted exponent {:.2} (95 % interval {:.2} to {:.2}; paper −1.8), τ1^J/N = \
+                         {:.3} ({:.3} to {:.3}; paper {paper_j}), r² = {:.3}, {} points",
+                        fit.exponent,
+                        exponent_95.0,
+                        exponent_95.1,
+                        fit.tau1_j,
+                        tau1_j_95.0,
+                        tau1_j_95.1,
+                        fit.r2,
+                        fit.points
                     ));
                 }
                 None => captions.push(format!(
@@ -1266,7 +1288,8 @@ fn fig7_viscosity_topology(points: &[PointData], out: &Path) -> Result<Vec<Figur
         format!(
             "Left: η_r against τ1/N, every state point (all φ and σ̃ of the largest N), open and periodic \
              conventions. Right: η_r against (τ1^J − τ1)/N in log–log, with the least-squares fit of \
-             η_r = A((τ1^J − τ1)/N)^α (τ1^J scanned above the largest τ1/N). {}. {}",
+             η_r = A((τ1^J − τ1)/N)^α (τ1^J scanned above the largest τ1/N; each point weighted by its η_r error; \
+             95 % intervals from 1000 resamples of the points within their block-averaged errors). {}. {}",
             captions.join("; "),
             provenance(&used)
         ),

@@ -170,10 +170,140 @@ pub struct CriticalFit {
 /// t (from 1 % to 3× the range of t beyond it) and, for each, a least-squares line in log–log; the `t_J`
 /// with the smallest residual wins. Needs at least 3 points with positive η_r.
 pub fn critical_fit(points: &[(f64, f64)]) -> Option<CriticalFit> {
+    let weighted: Vec<(f64, f64, f64)> = points.iter().map(|&(t, e)| (t, e, 1.0)).collect();
+    critical_fit_weighted(&weighted, 4000)
+}
+
+/// One state point for [`critical_fit_with_errors`]: τ1/N and η_r with their standard errors.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FitPoint {
+    /// τ1/N.
+    pub t: f64,
+    /// Its standard error.
+    pub t_err: f64,
+    /// η_r.
+    pub eta: f64,
+    /// Its standard error.
+    pub eta_err: f64,
+}
+
+/// A critical fit with 95 % intervals from a parametric bootstrap.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CriticalInterval {
+    /// The fit to the measured means, each point weighted by `1/σ²` of its `ln η_r`.
+    pub fit: CriticalFit,
+    /// 2.5 % and 97.5 % quantiles of the exponent over the resamples.
+    pub exponent_95: (f64, f64),
+    /// The same for τ1^J/N.
+    pub tau1_j_95: (f64, f64),
+    /// Resamples that gave a fit.
+    pub resamples: usize,
+}
+
+/// [`critical_fit`] with the points' errors: the fit weights each point by its `ln η_r`
+/// error, and the 95 % intervals come from refitting `resamples` copies of the data with
+/// every `t` and `ln η_r` drawn from a normal distribution of its standard error (seeded,
+/// so reproducible). Points with a missing or zero error get the median error of the others.
+pub fn critical_fit_with_errors(
+    points: &[FitPoint],
+    resamples: usize,
+    seed: u64,
+) -> Option<CriticalInterval> {
+    use rand::{Rng, SeedableRng};
+    let pts: Vec<FitPoint> = points
+        .iter()
+        .copied()
+        .filter(|p| p.t.is_finite() && p.eta.is_finite() && p.eta > 0.0)
+        .collect();
+    let median = |mut v: Vec<f64>| -> f64 {
+        v.retain(|x| x.is_finite() && *x > 0.0);
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(0.0)
+    };
+    let log_err = |p: &FitPoint| p.eta_err / p.eta;
+    let typical_log = median(pts.iter().map(log_err).collect());
+    let typical_t = median(pts.iter().map(|p| p.t_err).collect());
+    let or = |x: f64, fallback: f64| {
+        if x.is_finite() && x > 0.0 {
+            x
+        } else {
+            fallback
+        }
+    };
+    let sig: Vec<(f64, f64)> = pts
+        .iter()
+        .map(|p| (or(p.t_err, typical_t), or(log_err(p), typical_log)))
+        .collect();
+    let weight = |s: f64| if s > 0.0 { 1.0 / (s * s) } else { 1.0 };
+    let data: Vec<(f64, f64, f64)> = pts
+        .iter()
+        .zip(&sig)
+        .map(|(p, &(_, sl))| (p.t, p.eta, weight(sl)))
+        .collect();
+    let fit = critical_fit_weighted(&data, 4000)?;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut normal = move || {
+        // Box–Muller: one standard normal from two uniforms.
+        let (u, v): (f64, f64) = (rng.gen_range(f64::EPSILON..1.0), rng.gen());
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    };
+    let (mut alphas, mut tjs) = (Vec::new(), Vec::new());
+    for _ in 0..resamples {
+        let copy: Vec<(f64, f64, f64)> = data
+            .iter()
+            .zip(&sig)
+            .map(|(&(t, e, w), &(st, sl))| (t + st * normal(), e * (sl * normal()).exp(), w))
+            .collect();
+        if let Some(f) = critical_fit_weighted(&copy, 1000) {
+            alphas.push(f.exponent);
+            tjs.push(f.tau1_j);
+        }
+    }
+    let quantiles = |mut v: Vec<f64>| -> (f64, f64) {
+        if v.is_empty() {
+            return (f64::NAN, f64::NAN);
+        }
+        v.sort_by(f64::total_cmp);
+        let at = |q: f64| v[((q * (v.len() - 1) as f64).round() as usize).min(v.len() - 1)];
+        (at(0.025), at(0.975))
+    };
+    Some(CriticalInterval {
+        fit,
+        resamples: alphas.len(),
+        exponent_95: quantiles(alphas),
+        tau1_j_95: quantiles(tjs),
+    })
+}
+
+/// Weighted least-squares line `y = a + b x` (weights `w`), returning `(a, b, r²)`.
+fn weighted_line(points: &[(f64, f64, f64)]) -> Option<(f64, f64, f64)> {
+    let sw: f64 = points.iter().map(|p| p.2).sum();
+    if points.len() < 2 || sw <= 0.0 {
+        return None;
+    }
+    let mx = points.iter().map(|p| p.2 * p.0).sum::<f64>() / sw;
+    let my = points.iter().map(|p| p.2 * p.1).sum::<f64>() / sw;
+    let sxx: f64 = points.iter().map(|p| p.2 * (p.0 - mx).powi(2)).sum();
+    let sxy: f64 = points.iter().map(|p| p.2 * (p.0 - mx) * (p.1 - my)).sum();
+    let syy: f64 = points.iter().map(|p| p.2 * (p.1 - my).powi(2)).sum();
+    if sxx <= 0.0 {
+        return None;
+    }
+    let b = sxy / sxx;
+    let r2 = if syy > 0.0 {
+        sxy * sxy / (sxx * syy)
+    } else {
+        1.0
+    };
+    Some((my - b * mx, b, r2))
+}
+
+/// The scan of [`critical_fit`] on `(t, η_r, weight)` points with `steps` trial values of t_J.
+fn critical_fit_weighted(points: &[(f64, f64, f64)], steps: usize) -> Option<CriticalFit> {
     let pts: Vec<_> = points
         .iter()
         .copied()
-        .filter(|(t, e)| t.is_finite() && e.is_finite() && *e > 0.0)
+        .filter(|(t, e, w)| t.is_finite() && e.is_finite() && *e > 0.0 && w.is_finite())
         .collect();
     if pts.len() < 3 {
         return None;
@@ -182,17 +312,22 @@ pub fn critical_fit(points: &[(f64, f64)]) -> Option<CriticalFit> {
     let tmin = pts.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
     let span = (tmax - tmin).max(1e-3 * tmax.abs().max(1e-3));
     let mut best: Option<(f64, CriticalFit)> = None;
-    let steps = 4000;
     for k in 1..=steps {
         // Denser near tmax: tJ = tmax + span (0.01 + 3 (k/steps)^2); the 1 % margin keeps
         // the point nearest jamming from dominating the log–log fit through ln(tJ − t) → −∞.
         let u = k as f64 / steps as f64;
         let tj = tmax + span * (0.01 + 3.0 * u * u);
-        let logs: Vec<(f64, f64)> = pts.iter().map(|&(t, e)| ((tj - t).ln(), e.ln())).collect();
-        let Some((a, b, r2)) = linear_fit(&logs) else {
+        let logs: Vec<(f64, f64, f64)> = pts
+            .iter()
+            .map(|&(t, e, w)| ((tj - t).ln(), e.ln(), w))
+            .collect();
+        let Some((a, b, r2)) = weighted_line(&logs) else {
             continue;
         };
-        let res: f64 = logs.iter().map(|&(x, y)| (y - a - b * x).powi(2)).sum();
+        let res: f64 = logs
+            .iter()
+            .map(|&(x, y, w)| w * (y - a - b * x).powi(2))
+            .sum();
         if best.as_ref().is_none_or(|(r, _)| res < *r) {
             best = Some((
                 res,
@@ -283,5 +418,47 @@ mod tests {
         let fit = critical_fit(&pts).unwrap();
         assert!((fit.tau1_j - tj).abs() < 2e-3, "{fit:?}");
         assert!((fit.exponent - alpha).abs() < 0.05, "{fit:?}");
+    }
+
+    /// Noisy points from a planted law: the 95 % interval covers the planted exponent and is
+    /// narrower with smaller errors.
+    #[test]
+    fn critical_interval_covers_a_planted_exponent() {
+        use rand::{Rng, SeedableRng};
+        let (tj, alpha, amp) = (0.42, -1.8, 2.0);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let make = |rel: f64, rng: &mut rand_chacha::ChaCha8Rng| -> Vec<FitPoint> {
+            [0.02, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.33, 0.36, 0.38]
+                .iter()
+                .map(|&t: &f64| {
+                    let eta = amp * (tj - t).powf(alpha) * (1.0 + rel * rng.gen_range(-1.0..1.0));
+                    FitPoint {
+                        t,
+                        t_err: 1e-4,
+                        eta,
+                        eta_err: rel * eta,
+                    }
+                })
+                .collect()
+        };
+        let wide = critical_fit_with_errors(&make(0.05, &mut rng), 300, 1).unwrap();
+        let (lo, hi) = wide.exponent_95;
+        assert!(lo < alpha && alpha < hi, "{wide:?}");
+        assert!(
+            wide.tau1_j_95.0 < tj + 0.01 && tj - 0.01 < wide.tau1_j_95.1,
+            "{wide:?}"
+        );
+        let narrow = critical_fit_with_errors(&make(0.005, &mut rng), 300, 1).unwrap();
+        assert!(
+            narrow.exponent_95.1 - narrow.exponent_95.0 < hi - lo,
+            "{narrow:?} vs {wide:?}"
+        );
+        assert!(wide.resamples > 250);
+        // Same data and seed, same interval.
+        let data = make(0.05, &mut rng);
+        assert_eq!(
+            critical_fit_with_errors(&data, 50, 4),
+            critical_fit_with_errors(&data, 50, 4)
+        );
     }
 }
