@@ -115,6 +115,9 @@ pub struct FrameResult {
     pub counts: NetworkCountsOut,
     /// Open convention, then periodic.
     pub results: Vec<BoundaryResult>,
+    /// The frictional contacts' fabric in the flow–gradient plane (`None` without any).
+    #[serde(default)]
+    pub fabric: Option<crate::fabric::Fabric>,
 }
 
 /// Serialisable copy of [`NetworkCounts`].
@@ -230,6 +233,7 @@ pub fn analyse_frame(
         stress: frame.stress,
         counts: counts.into(),
         results,
+        fabric: crate::fabric::frame_fabric(frame),
     })
 }
 

@@ -5,6 +5,7 @@ pub mod adapters;
 pub mod analysis;
 pub mod boundary;
 pub mod convert;
+pub mod fabric;
 pub mod network;
 pub mod paired;
 pub mod plot;

@@ -468,6 +468,19 @@ pub fn averages(results: &[FrameResult], facts: &RunFacts, transient: f64, run: 
         );
         put("loops", rows.iter().map(|r| r.loops as f64).collect());
         put(
+            "fabric_anisotropy",
+            kept.iter()
+                .filter_map(|r| r.fabric.map(|f| f.anisotropy))
+                .collect(),
+        );
+        // Principal angles sit near the compression axis (135°), far from the wrap at 0/180.
+        put(
+            "fabric_angle",
+            kept.iter()
+                .filter_map(|r| r.fabric.map(|f| f.angle_deg))
+                .collect(),
+        );
+        put(
             "frictional_fraction",
             kept.iter()
                 .filter(|r| r.counts.contacts > 0)

@@ -249,7 +249,7 @@ fn stat_series(
     for p in pts {
         let s = y(p);
         points.push((x(p), s.m()));
-        err.push(s.s());
+        err.push(s.e());
     }
     Series {
         label,
@@ -316,6 +316,10 @@ pub fn make_report(dir: &Path) -> Result<ReportSummary, ReportError> {
             "Figure 8 (spanning thresholds)",
         );
         add(fig9_boundary(&points, &out), "Figure 9 (boundary study)");
+        add(
+            fig10_fabric(&points, &out),
+            "Figure 10 (fabric of the frictional network)",
+        );
     }
     write_markdown(&rep, &points, dir)?;
     Ok(rep)
@@ -908,7 +912,7 @@ fn fig4_total_persistence(points: &[PointData], out: &Path) -> Result<Vec<Figure
             charts.push(Chart {
                 title: format!("{dim}D: {sym} vs σ̃"),
                 x_label: "imposed stress σ̃".into(),
-                y_label: format!("total persistence {sym} (mean ± std over frames)"),
+                y_label: format!("total persistence {sym} (mean ± standard error)"),
                 log_x: true,
                 series,
                 empty_note: format!("no {dim}D state points in this report's data"),
@@ -934,8 +938,8 @@ fn fig4_total_persistence(points: &[PointData], out: &Path) -> Result<Vec<Figure
         "fig4_total_persistence",
         format!(
             "τ0 and τ1 (Σ|death − birth|, floor F = 0) against σ̃, one curve per (φ, N), 2D (top) and 3D \
-             (bottom); mean ± standard deviation over frames; solid: periodic quotient, dashed: open \
-             convention (the paper's). {}",
+             (bottom); mean ± standard error (block averaging over the correlated frames); solid: periodic \
+             quotient, dashed: open convention (the paper's). {}",
             provenance(&used)
         ),
     )])
@@ -1344,7 +1348,7 @@ fn fig8_spanning(points: &[PointData], out: &Path) -> Result<Vec<FigureEntry>, S
             Chart {
                 title: "Spanning threshold: F at which the windings first reach rank k".into(),
                 x_label: "imposed stress σ̃".into(),
-                y_label: "spanning threshold F_k (mean ± std, spanning frames)".into(),
+                y_label: "spanning threshold F_k (mean ± s.e., spanning frames)".into(),
                 log_x: true,
                 series: thr,
                 ..Default::default()
@@ -1368,7 +1372,7 @@ fn fig8_spanning(points: &[PointData], out: &Path) -> Result<Vec<FigureEntry>, S
         format!(
             "New (periodic quotient): the threshold F at which the frictional network's winding vectors first \
              span a lattice of rank k (rank 1: the network first wraps around the box in some direction; rank \
-             d: in every direction), mean ± std over the frames that reach it (left), and the fraction of \
+             d: in every direction), mean ± standard error over the frames that reach it (left), and the fraction of \
              frames that reach it at all above F = 0 (right). {}",
             provenance(&used)
         ),
@@ -1532,6 +1536,77 @@ fn fig9_boundary(points: &[PointData], out: &Path) -> Result<Vec<FigureEntry>, S
         ));
     }
     Ok(entries)
+}
+
+// ---------------------------------------------------------------- figure 10
+
+fn fig10_fabric(points: &[PointData], out: &Path) -> Result<Vec<FigureEntry>, String> {
+    let gs = main_groups(points);
+    let mut anisotropy = Vec::new();
+    let mut angle = Vec::new();
+    for (c, (k, v)) in gs.iter().enumerate() {
+        let label = group_label(k);
+        let x = |p: &PointData| p.point.stress;
+        anisotropy.push(stat_series(
+            label.clone(),
+            c,
+            v,
+            x,
+            |p| p.averages.get("periodic", "fabric_anisotropy"),
+            false,
+        ));
+        angle.push(stat_series(
+            label,
+            c,
+            v,
+            x,
+            |p| p.averages.get("periodic", "fabric_angle"),
+            false,
+        ));
+    }
+    let measured = |s: &Vec<Series>| s.iter().any(|s| s.points.iter().any(|p| p.1.is_finite()));
+    if !measured(&anisotropy) {
+        return Err("no frame with frictional contacts".into());
+    }
+    let fig = Panels {
+        title: "Fabric of the frictional contacts in the flow–gradient plane".into(),
+        grid: (1, 2),
+        panel_size: (720, 540),
+        charts: vec![
+            Chart {
+                title: "Anisotropy of the fabric tensor ⟨n nᵀ⟩".into(),
+                x_label: "imposed stress σ̃".into(),
+                y_label: "anisotropy (0 isotropic, 1 one direction; mean ± s.e.)".into(),
+                log_x: true,
+                series: anisotropy,
+                ..Default::default()
+            },
+            Chart {
+                title: "Principal direction (compression axis: 135°)".into(),
+                x_label: "imposed stress σ̃".into(),
+                y_label: "angle from the flow direction, degrees (mean ± s.e.)".into(),
+                log_x: true,
+                series: angle,
+                y_range: Some((0.0, 180.0)),
+                ..Default::default()
+            },
+        ],
+    };
+    saved(&fig, out, "fig10_fabric")?;
+    let used: Vec<&PointData> = gs.iter().flat_map(|(_, v)| v.iter().copied()).collect();
+    Ok(vec![entry(
+        "10",
+        "fig10_fabric",
+        format!(
+            "The paper's first claim, measured: chains along the compression axis at low stress, isotropic \
+             loops at high stress. For each frame, the fabric tensor R = ⟨n nᵀ⟩ of the frictional contacts' \
+             unit normals, projected on the flow (x) – gradient (y) plane: its anisotropy \
+             √((Rxx − Ryy)² + 4Rxy²)/(Rxx + Ryy) (left) and the angle of its principal axis from the flow \
+             direction (right; the compression axis of the shear is at 135°); mean ± standard error over the \
+             frames after the transient. {}",
+            provenance(&used)
+        ),
+    )])
 }
 
 // ---------------------------------------------------------------- markdown

@@ -28,7 +28,7 @@ fn report_of_a_tiny_sweep_has_every_figure() {
     let rep = make_report(&dir).unwrap();
     assert!(rep.missing.is_empty(), "{:?}", rep.missing);
     let numbers: Vec<&str> = rep.figures.iter().map(|f| f.number.as_str()).collect();
-    for n in ["1", "2a", "2b", "3", "4", "5", "6", "7", "8", "9"] {
+    for n in ["1", "2a", "2b", "3", "4", "5", "6", "7", "8", "9", "10"] {
         assert!(numbers.contains(&n), "figure {n} missing: {numbers:?}");
     }
     for f in &rep.figures {
