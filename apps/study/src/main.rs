@@ -68,7 +68,7 @@ enum Command {
         #[arg(long, default_value_t = 2)]
         jobs: usize,
     },
-    /// The paper's campaign (days of CPU at N = 2000 / 500, 20 strain units): resumable, rerun to continue.
+    /// The paper's campaign (days of CPU at N = 2000 / 500, 10 strain units): resumable, rerun to continue.
     Full {
         /// Output folder.
         #[arg(long, default_value = "study-full")]

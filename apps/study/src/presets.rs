@@ -45,13 +45,16 @@ pub const QUICK_STRESSES: [f64; 5] = [0.5, 1.0, 2.0, 5.0, 10.0];
 /// The paper's stresses.
 pub const PAPER_STRESSES: [f64; 8] = [0.1, 0.5, 1.0, 2.0, 5.0, 10.0, 50.0, 100.0];
 
-/// `study full`: the paper's campaign at the `full` fidelity (the reference model): 2D N = 2000 at φ_A ∈ {0.76,
-/// 0.77, 0.78, 0.79}, 3D N = 500 at φ ∈ {0.54, 0.55, 0.56, 0.57}, every paper stress, 20
-/// strain units with frames every 0.01; and the 3D size study at φ = 0.56 with N = 1000, 2000
-/// (the report joins it with the N = 500 points of the 3D sweep).
+/// `study full`: the paper's campaign at the `full` fidelity: 3D N = 500 at φ ∈ {0.50, 0.54,
+/// 0.56, 0.57} and 2D N = 2000 at φ_A ∈ {0.72, 0.76, 0.78, 0.79} (the paper's fractions), every
+/// paper stress, 10 strain units (the paper ran 20) with frames every 0.01; then the size
+/// study at σ̃ ∈ {1, 10, 100}: 3D φ = 0.56 at N = 1000 and 2000, 2D φ_A = 0.78 at N = 500,
+/// 1000 and 4000 (the report joins them with the main sweeps' points at the same state).
+/// 3D runs first: its points are the cheaper ones, so a campaign that runs for a few hours
+/// has whole 3D flow curves before the first 2D one.
 pub fn full() -> Vec<PresetSweep> {
     let settings = SweepSettings {
-        strain: 20.0,
+        strain: CAMPAIGN_STRAIN,
         frame_every: 0.01,
         fidelity: "full".into(),
         transient: 1.0,
@@ -60,19 +63,30 @@ pub fn full() -> Vec<PresetSweep> {
     };
     vec![
         PresetSweep {
-            name: "sweep-2d",
-            settings: settings.clone(),
-            states: grid(&[2], &[0.76, 0.77, 0.78, 0.79], &PAPER_STRESSES, &[2000]),
-        },
-        PresetSweep {
             name: "sweep-3d",
             settings: settings.clone(),
-            states: grid(&[3], &[0.54, 0.55, 0.56, 0.57], &PAPER_STRESSES, &[500]),
+            states: grid(&[3], &[0.50, 0.54, 0.56, 0.57], &PAPER_STRESSES, &[500]),
         },
         PresetSweep {
-            name: "boundary-3d",
+            name: "sweep-2d",
+            settings: settings.clone(),
+            states: grid(&[2], &[0.72, 0.76, 0.78, 0.79], &PAPER_STRESSES, &[2000]),
+        },
+        PresetSweep {
+            name: "size-3d",
+            settings: settings.clone(),
+            states: grid(&[3], &[0.56], &SIZE_STRESSES, &[1000, 2000]),
+        },
+        PresetSweep {
+            name: "size-2d",
             settings,
-            states: grid(&[3], &[0.56], &PAPER_STRESSES, &[1000, 2000]),
+            states: grid(&[2], &[0.78], &SIZE_STRESSES, &[500, 1000, 4000]),
         },
     ]
 }
+
+/// Strain of every campaign run.
+pub const CAMPAIGN_STRAIN: f64 = 10.0;
+
+/// The stresses of the campaign's size study.
+pub const SIZE_STRESSES: [f64; 3] = [1.0, 10.0, 100.0];
