@@ -48,10 +48,13 @@ pub struct RheologySummary {
     pub shear_rate: Stat,
     /// Row-wise viscosity (± std).
     pub viscosity_rows: Stat,
-    /// `σ̃ / ⟨γ̇⟩` (the stress-controlled protocol's η_r), when the stress is known.
+    /// The time-averaged relative viscosity `σ̃ Δt/Δγ` under stress control, when the stress
+    /// is known. Rows are equally spaced in strain, so this is `σ̃ ⟨1/γ̇⟩` over the rows, not
+    /// `σ̃/⟨γ̇⟩`: a strain-weighted mean of γ̇ over-weights the fast stretches and would bias
+    /// η_r low wherever γ̇ fluctuates (the thickened and DST states). Infinite when a kept row
+    /// has stopped (γ̇ ≤ 0: shear-jammed).
     pub eta_r: Option<f64>,
-    /// Standard error of `eta_r`, from the block-averaged error of `⟨γ̇⟩` (first order:
-    /// `η_r · sem(γ̇)/⟨γ̇⟩`).
+    /// Standard error of `eta_r` (block averaging over the correlated rows).
     #[serde(default)]
     pub eta_r_err: Option<f64>,
 }
@@ -65,13 +68,14 @@ impl RheologySeries {
             .collect();
         let shear_rate = Stat::of(keep.iter().map(|&k| self.shear_rate[k]));
         let viscosity_rows = Stat::of(keep.iter().map(|&k| self.viscosity[k]));
-        let eta_r = match (stress, shear_rate.mean) {
-            (Some(s), Some(g)) if g > 0.0 => Some(s / g),
-            _ => None,
-        };
-        let eta_r_err = match (eta_r, shear_rate.mean, shear_rate.sem) {
-            (Some(e), Some(g), Some(se)) => Some(e * se / g),
-            _ => None,
+        let stopped = keep
+            .iter()
+            .any(|&k| self.shear_rate[k].is_nan() || self.shear_rate[k] <= 0.0);
+        let slowness = Stat::of(keep.iter().map(|&k| 1.0 / self.shear_rate[k]));
+        let (eta_r, eta_r_err) = match (stress, slowness.mean) {
+            (Some(_), _) if stopped => (Some(f64::INFINITY), None),
+            (Some(s), Some(m)) => (Some(s * m), slowness.sem.map(|e| s * e)),
+            _ => (None, None),
         };
         RheologySummary {
             transient,
@@ -204,7 +208,18 @@ mod tests {
         assert_eq!(s.strain, vec![0.5, 1.0, 1.5]);
         let sum = s.summary(Some(10.0), 1.0);
         assert_eq!(sum.shear_rate.n, 2);
-        assert!((sum.eta_r.unwrap() - 10.0 / 0.375).abs() < 1e-12);
+        // Two strain steps of 0.5 at γ̇ = 0.5 and 0.25 take 1 and 2 time units: the time
+        // average is σ̃ Δt/Δγ = 10 · 3/1 = 30 (σ̃/⟨γ̇⟩ would say 26.7).
+        assert!((sum.eta_r.unwrap() - 30.0).abs() < 1e-12, "{sum:?}");
+        assert_eq!(sum.eta_r_err, Some(10.0));
+        // A stopped row (shear-jammed) makes η_r infinite, not a mean of the others.
+        std::fs::write(
+            &p,
+            "strain,shear_rate,stress,viscosity\n1.0,0.5,10,20\n1.5,0,10,inf\n",
+        )
+        .unwrap();
+        let s = read_rheology_csv(&p).unwrap();
+        assert_eq!(s.summary(Some(10.0), 1.0).eta_r, Some(f64::INFINITY));
     }
 
     #[test]
