@@ -184,6 +184,9 @@ struct CommonArgs {
     /// Base seed (point k uses seed + k).
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// The simulator's step bound (its accuracy setting; default: the simulator's own).
+    #[arg(long)]
+    disp_max: Option<f64>,
     /// Simulations run at the same time.
     #[arg(long, default_value_t = 2)]
     jobs: usize,
@@ -198,6 +201,7 @@ impl CommonArgs {
             transient: self.transient,
             triangles: self.triangles,
             seed: self.seed,
+            disp_max: self.disp_max,
         }
     }
 }

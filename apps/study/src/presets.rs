@@ -30,6 +30,7 @@ pub fn quick() -> Vec<PresetSweep> {
         transient: 1.0,
         triangles: false,
         seed: 1,
+        disp_max: None,
     };
     let states = grid(&[2], &[0.78], &QUICK_STRESSES, &[300, 150]);
     vec![PresetSweep {
@@ -60,6 +61,7 @@ pub fn full() -> Vec<PresetSweep> {
         transient: 1.0,
         triangles: false,
         seed: 1,
+        disp_max: Some(CAMPAIGN_DISP_MAX),
     };
     vec![
         PresetSweep {
@@ -84,6 +86,12 @@ pub fn full() -> Vec<PresetSweep> {
         },
     ]
 }
+
+/// The campaign's step bound: within 1 % of the converged η_r by the paired windows of
+/// apps/suspension/README.md (2D σ̃ = 10 +0.66 % ± 0.13 %, 3D σ̃ = 1 +0.18 % ± 0.03 %,
+/// 3D σ̃ = 10 +0.54 % ± 0.47 %; τ1/N within its resolution), three times cheaper than the
+/// simulator's default 10⁻³.
+pub const CAMPAIGN_DISP_MAX: f64 = 3e-3;
 
 /// Strain of every campaign run.
 pub const CAMPAIGN_STRAIN: f64 = 10.0;

@@ -57,6 +57,10 @@ pub fn suspension_config(
         transient: settings.transient,
         ..suspension::Config::default()
     };
+    let config = suspension::Config {
+        disp_max: settings.disp_max.unwrap_or(config.disp_max),
+        ..config
+    };
     config.validate().map_err(|e| e.to_string())?;
     Ok(config)
 }
@@ -64,7 +68,7 @@ pub fn suspension_config(
 impl Simulator for SuspensionSimulator {
     fn describe(&self, settings: &SweepSettings) -> String {
         format!(
-            "suspension {} (fidelity `{}`{}; Critical Load Model, mu = 1), strain {}, frames every {}",
+            "suspension {} (fidelity `{}`{}; Critical Load Model, mu = 1{}), strain {}, frames every {}",
             env!("CARGO_PKG_VERSION"),
             settings.fidelity,
             match settings.fidelity.as_str() {
@@ -73,6 +77,9 @@ impl Simulator for SuspensionSimulator {
                 "full" => ": drag + squeeze, shear and rotation lubrication",
                 _ => "",
             },
+            settings
+                .disp_max
+                .map_or(String::new(), |d| format!("; disp_max {d}")),
             settings.strain,
             settings.frame_every
         )
@@ -109,5 +116,33 @@ impl Simulator for SuspensionSimulator {
             }
             Ok(())
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_step_bound_of_a_sweep_reaches_the_simulator() {
+        let point = StatePoint {
+            index: 0,
+            dim: 2,
+            phi: 0.78,
+            stress: 1.0,
+            particles: 100,
+            seed: 1,
+        };
+        let mut settings = SweepSettings::default();
+        let default = suspension_config(&point, &settings).unwrap().disp_max;
+        assert_eq!(default, suspension::Config::default().disp_max);
+        settings.disp_max = Some(3e-3);
+        assert_eq!(suspension_config(&point, &settings).unwrap().disp_max, 3e-3);
+        assert!(SuspensionSimulator
+            .describe(&settings)
+            .contains("disp_max 0.003"));
+        settings.disp_max = Some(-1.0);
+        let err = suspension_config(&point, &settings).unwrap_err();
+        assert!(err.contains("disp_max"), "{err}");
     }
 }

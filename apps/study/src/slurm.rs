@@ -909,6 +909,7 @@ mod tests {
             transient: 0.0,
             triangles: false,
             seed: 1,
+            disp_max: None,
         }
     }
 

@@ -83,6 +83,9 @@ pub struct SweepSettings {
     pub triangles: bool,
     /// Base seed (point k gets `seed + k`).
     pub seed: u64,
+    /// The simulator's step bound (`disp_max`), when not its default: the accuracy setting.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub disp_max: Option<f64>,
 }
 
 impl Default for SweepSettings {
@@ -94,6 +97,7 @@ impl Default for SweepSettings {
             transient: 1.0,
             triangles: false,
             seed: 1,
+            disp_max: None,
         }
     }
 }

@@ -16,6 +16,7 @@ fn a_tiny_real_sweep_produces_every_file_and_resumes_a_killed_run() {
         transient: 0.0,
         triangles: false,
         seed: 11,
+        disp_max: None,
     };
     let sweep = Sweep::create_or_extend(
         dir.path(),

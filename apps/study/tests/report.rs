@@ -19,6 +19,7 @@ fn report_of_a_tiny_sweep_has_every_figure() {
         transient: 0.1,
         triangles: false,
         seed: 3,
+        disp_max: None,
     };
     let mut states = grid(&[2], &[0.78], &[1.0, 3.0, 10.0], &[36]);
     states.extend(grid(&[2], &[0.78], &[1.0, 10.0], &[16]));
@@ -91,6 +92,7 @@ fn report_without_sizes_or_rheology_says_what_is_missing() {
         transient: 0.0,
         triangles: false,
         seed: 3,
+        disp_max: None,
     };
     let sweep = Sweep::create_or_extend(
         tmp.path(),

@@ -13,6 +13,7 @@ fn settings() -> SweepSettings {
         transient: 0.1,
         triangles: false,
         seed: 7,
+        disp_max: None,
     }
 }
 
