@@ -5,7 +5,7 @@
 //! dropped, as the paper did) and `Boundary::Periodic` (the quotient on the torus) — with the
 //! superlevel filtration stopped at the floor F = 0, and extracts the summaries the study uses.
 
-use crate::convert::{frame_graph, ConvertError, NetworkCounts};
+use crate::convert::{frame_graph_scaled, ConvertError, NetworkCounts};
 use graph_persistence::{persistence, Boundary, Diagram, Options, Order, Spanning};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -49,6 +49,9 @@ pub struct AnalysisOptions {
     pub triangles: bool,
     /// The Betti-curve grid.
     pub grid: ForceGrid,
+    /// The 2D force scale.
+    #[serde(default)]
+    pub force_scale: crate::convert::ForceScale,
 }
 
 /// The boundary conventions, in output order.
@@ -184,7 +187,7 @@ pub fn analyse_frame(
     frame: &Frame,
     opts: &AnalysisOptions,
 ) -> Result<FrameResult, AnalysisError> {
-    let (graph, counts) = frame_graph(frame)?;
+    let (graph, counts) = frame_graph_scaled(frame, opts.force_scale)?;
     let grid = opts.grid.values();
     let mut results = Vec::with_capacity(2);
     for b in BOUNDARIES {

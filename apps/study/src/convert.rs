@@ -8,7 +8,7 @@
 //! graph serves the open convention (the library drops shifted edges) and the periodic quotient.
 
 use graph_persistence::{Edge, GraphError, WeightedGraph};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use suspension::frame::{Frame, InteractionKind};
 
 /// The normalisation written into every output's metadata, so a reader can undo it.
@@ -16,6 +16,51 @@ pub const NORMALISATION: &str = "F = fn_total / frame.stress: the normal contact
 (spring + dashpot, in units of the critical load F0, a = 1) divided by the frame's stress \
 (the imposed stress sigma/sigma0 under stress control, the measured shear stress under rate \
 control); network = frictional contacts (sticking or sliding) only";
+
+/// The diameter of the large particles, `2 × 1.4 a`: the depth some versions of the reference
+/// simulator gave a 2D monolayer when turning forces into a stress.
+pub const MONOLAYER_DEPTH: f64 = 2.8;
+
+/// What a 2D stress is divided by, which sets the scale of `F` in 2D (3D has one convention).
+///
+/// The simulator, like the reference simulator LF_DEM since 2016, divides a 2D monolayer's
+/// force moments by the box area `L_x L_y`. From 2013 to early 2016 LF_DEM divided by
+/// `L_x L_y · 2a_max`, a depth of one large diameter: at the same physical state its σ̃ reads
+/// 2.8× smaller and `F = f_n/σ̃` 2.8× larger. The published 2D force networks sit on that
+/// scale (largest F just below 6, loops from F ≈ 1.5), 2.5–3.3× above the area convention's;
+/// 3D is unaffected.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum ForceScale {
+    /// `F = f_n/σ̃` with the 2D stress per unit area (the simulator's own σ̃).
+    #[default]
+    Area,
+    /// 2D: `F = 2.8 f_n/σ̃`, the stress per unit area divided by a depth of one large diameter
+    /// (LF_DEM 2013–2016, the published 2D figures' scale); 3D: as `area`.
+    MonolayerDepth,
+}
+
+impl ForceScale {
+    /// The factor that multiplies `f_n/σ̃` in dimension `dim`.
+    pub fn factor(self, dim: usize) -> f64 {
+        match (self, dim) {
+            (ForceScale::MonolayerDepth, 2) => MONOLAYER_DEPTH,
+            _ => 1.0,
+        }
+    }
+
+    /// The normalisation as written into outputs.
+    pub fn describe(self) -> String {
+        match self {
+            ForceScale::Area => format!("{NORMALISATION}; force scale `area` (2D stress per unit area)"),
+            ForceScale::MonolayerDepth => format!(
+                "{NORMALISATION}, times {MONOLAYER_DEPTH} in 2D; force scale `monolayer-depth` (2D stress \
+                 per unit area divided by a depth of one large diameter, 2.8 a; the imposed stress \
+                 on that scale is sigma/{MONOLAYER_DEPTH})"
+            ),
+        }
+    }
+}
 
 /// Why a frame could not be turned into a graph.
 #[derive(Debug, thiserror::Error)]
@@ -80,7 +125,16 @@ pub fn normalised_force(fn_total: f64, stress: f64) -> f64 {
 /// `i — j` of weight `F = fn_total / stress` with the interaction's shift. Errors name the
 /// frame (by strain) and the interaction.
 pub fn frame_graph(frame: &Frame) -> Result<(WeightedGraph, NetworkCounts), ConvertError> {
+    frame_graph_scaled(frame, ForceScale::Area)
+}
+
+/// [`frame_graph`] with the 2D force scale `scale`.
+pub fn frame_graph_scaled(
+    frame: &Frame,
+    scale: ForceScale,
+) -> Result<(WeightedGraph, NetworkCounts), ConvertError> {
     let strain = frame.strain;
+    let factor = scale.factor(frame.dim);
     if !(frame.stress.is_finite() && frame.stress > 0.0) {
         return Err(ConvertError::BadStress {
             strain,
@@ -118,7 +172,12 @@ pub fn frame_graph(frame: &Frame) -> Result<(WeightedGraph, NetworkCounts), Conv
         }
         counts.crossing += usize::from(shift != [0; 3]);
         edges.push(
-            Edge::new(it.i, it.j, normalised_force(it.fn_total, frame.stress)).with_shift(shift),
+            Edge::new(
+                it.i,
+                it.j,
+                factor * normalised_force(it.fn_total, frame.stress),
+            )
+            .with_shift(shift),
         );
         index_of_edge.push(k);
     }
@@ -162,5 +221,44 @@ pub fn packing_fraction(frame: &Frame) -> f64 {
             .map(|a| 4.0 / 3.0 * pi * a * a * a)
             .sum::<f64>()
             / (lx * ly * lz)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use suspension::frame::Interaction;
+
+    #[test]
+    fn the_monolayer_depth_scales_2d_forces_only() {
+        let frame = |dim: usize| Frame {
+            dim,
+            strain: 0.0,
+            shear_offset: 0.0,
+            box_lengths: [10.0, 10.0, if dim == 3 { 10.0 } else { 0.0 }],
+            shear_rate: 1.0,
+            stress: 4.0,
+            radii: vec![1.0, 1.0],
+            positions: vec![[1.0, 1.0, 1.0], [3.0, 1.0, 1.0]],
+            interactions: vec![Interaction {
+                i: 0,
+                j: 1,
+                kind: InteractionKind::Frictional,
+                sliding: false,
+                fn_total: 2.0,
+                fn_spring: 2.0,
+                ft: 0.0,
+                shift: [0; 3],
+            }],
+        };
+        let weight = |dim: usize, scale: ForceScale| {
+            frame_graph_scaled(&frame(dim), scale).unwrap().0.edges()[0].weight
+        };
+        assert_eq!(weight(2, ForceScale::Area), 0.5);
+        assert!((weight(2, ForceScale::MonolayerDepth) - 1.4).abs() < 1e-12);
+        assert_eq!(weight(3, ForceScale::MonolayerDepth), 0.5);
+        assert!(ForceScale::MonolayerDepth
+            .describe()
+            .contains("monolayer-depth"));
     }
 }

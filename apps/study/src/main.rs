@@ -37,6 +37,10 @@ enum Command {
         /// Strain dropped from the averages.
         #[arg(long, default_value_t = 1.0)]
         transient: f64,
+        /// What a 2D stress is divided by: `area` (the simulator's σ̃) or `monolayer-depth`
+        /// (F 2.8× larger in 2D: the published 2D figures' scale). Recorded in every output.
+        #[arg(long, value_enum, default_value = "area")]
+        force_scale: study::convert::ForceScale,
     },
     /// Simulate a grid of state points (resumable), then `network` on each.
     Sweep(SweepArgs),
@@ -235,11 +239,13 @@ fn main() -> Result<()> {
             out,
             triangles,
             transient,
+            force_scale,
         } => {
             let out = out.unwrap_or_else(|| run_dir.join("network"));
             let opts = NetworkOptions {
                 analysis: AnalysisOptions {
                     triangles,
+                    force_scale,
                     ..Default::default()
                 },
                 transient,

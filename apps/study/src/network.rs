@@ -14,7 +14,7 @@
 //!   presence means the folder is complete).
 
 use crate::analysis::{boundary_name, AnalysisError, AnalysisOptions, FrameResult, BOUNDARIES};
-use crate::convert::NORMALISATION;
+use crate::convert::ForceScale;
 use crate::rheology::RheologySummary;
 use crate::source::{load_run, Run, RunFacts, RunFormat, SourceError};
 use crate::stats::Stat;
@@ -237,7 +237,8 @@ pub fn analyse_and_write(
     write_persistence_csv(&out.join(files::PERSISTENCE), &results)?;
     write_betti_csv(&out.join(files::BETTI), &results, opts)?;
     write_diagrams(&out.join(files::DIAGRAMS), &results)?;
-    let avg = averages(&results, &facts, opts.transient, run);
+    let mut avg = averages(&results, &facts, opts.transient, run);
+    avg.normalisation = opts.analysis.force_scale.describe();
     write_file(
         &out.join(files::AVERAGES_JSON),
         &serde_json::to_string_pretty(&avg).unwrap_or_default(),
@@ -246,7 +247,7 @@ pub fn analyse_and_write(
     write_betti_mean(&out.join(files::BETTI_MEAN), &results, &facts, opts)?;
     let meta = NetworkMetadata {
         producer: format!("study {} network", env!("CARGO_PKG_VERSION")),
-        normalisation: NORMALISATION.to_string(),
+        normalisation: opts.analysis.force_scale.describe(),
         source: run.dir.clone(),
         format: run.format,
         facts,
@@ -539,7 +540,7 @@ pub fn averages(results: &[FrameResult], facts: &RunFacts, transient: f64, run: 
         });
     }
     Averages {
-        normalisation: NORMALISATION.to_string(),
+        normalisation: ForceScale::Area.describe(),
         transient,
         facts: Some(facts.clone()),
         conventions,

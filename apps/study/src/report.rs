@@ -23,8 +23,30 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use suspension::frame::{Frame, InteractionKind};
 
-/// Thresholds of the filtration drawn in figure 2 (and marked in figure 3).
-pub const FILTRATION_THRESHOLDS: [f64; 8] = [4.0, 3.0, 2.0, 1.6, 1.3, 1.0, 0.5, 0.0];
+/// The paper's thresholds of its filtration figure (2D φ_A = 0.76, σ̃ = 10), on its scale.
+pub const PAPER_FILTRATION_THRESHOLDS: [f64; 8] = [4.0, 3.0, 2.0, 1.6, 1.3, 1.0, 0.5, 0.0];
+
+/// Thresholds drawn in figure 2b (and marked in figure 3) for a frame whose largest F is
+/// `fmax`: the paper's when its frame reaches their top, else the same fractions of `fmax`
+/// (rounded down to two significant digits), so that no panel is empty whatever the force
+/// scale.
+pub fn filtration_thresholds(fmax: f64) -> Vec<f64> {
+    let top = PAPER_FILTRATION_THRESHOLDS[0];
+    if !(fmax.is_finite() && fmax > 0.0) || fmax >= top {
+        return PAPER_FILTRATION_THRESHOLDS.to_vec();
+    }
+    PAPER_FILTRATION_THRESHOLDS
+        .iter()
+        .map(|&t| {
+            let x = t / top * fmax * 0.95;
+            if x <= 0.0 {
+                return 0.0;
+            }
+            let unit = 10f64.powf(x.log10().floor() - 1.0);
+            (x / unit).floor() * unit
+        })
+        .collect()
+}
 /// The paper's exponent of `η_r ∝ ((τ1^J − τ1)/N)^α`.
 pub const PAPER_EXPONENT: f64 = -1.8;
 /// The paper's τ1^J/N: 2D (φ_A = 0.79) and 3D (φ = 0.57).
@@ -681,7 +703,8 @@ fn fig2_3_network(points: &[PointData], out: &Path) -> Result<Vec<FigureEntry>, 
         .filter(|i| i.kind == InteractionKind::Frictional)
         .map(|i| i.fn_total / frame.stress)
         .fold(0.0, f64::max);
-    let fpanels = FILTRATION_THRESHOLDS
+    let thresholds = filtration_thresholds(fmax);
+    let fpanels = thresholds
         .iter()
         .map(|&t| NetPanel {
             title: format!("F ≥ {t}"),
@@ -721,13 +744,21 @@ fn fig2_3_network(points: &[PointData], out: &Path) -> Result<Vec<FigureEntry>, 
             "fig2b_filtration",
             format!(
                 "Superlevel filtration of one frame (σ̃ = {}, strain {:.2}): frictional contacts with F ≥ t \
-                 for the paper's t = 4, 3, 2, 1.6, 1.3, 1, 0.5, 0; the largest F in this frame is {:.2} \
-                 (panels above it are empty).",
-                p.point.stress, frame.strain, fmax
+                 for t = {}; the largest F in this frame is {:.2} (the paper's frame reaches 6, so its \
+                 thresholds 4, 3, 2, 1.6, 1.3, 1, 0.5, 0 are scaled to this frame's largest force when \
+                 it is below 4).",
+                p.point.stress,
+                frame.strain,
+                thresholds
+                    .iter()
+                    .map(|t| format!("{t}"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                fmax
             ),
         ),
     ];
-    entries.extend(fig3_one_frame(&frame, p, &key, out)?);
+    entries.extend(fig3_one_frame(&frame, p, &key, &thresholds, out)?);
     Ok(entries)
 }
 
@@ -735,6 +766,7 @@ fn fig3_one_frame(
     frame: &Frame,
     p: &PointData,
     key: &GroupKey,
+    thresholds: &[f64],
     out: &Path,
 ) -> Result<Vec<FigureEntry>, String> {
     let fmax = frame
@@ -755,6 +787,7 @@ fn fig3_one_frame(
         &AnalysisOptions {
             triangles: p.settings.triangles,
             grid: grid.clone(),
+            ..Default::default()
         },
     )
     .map_err(|e| e.to_string())?;
@@ -777,7 +810,7 @@ fn fig3_one_frame(
             });
         }
     }
-    let refs: Vec<RefLine> = FILTRATION_THRESHOLDS
+    let refs: Vec<RefLine> = thresholds
         .iter()
         .map(|&t| RefLine {
             at: t,
@@ -1717,6 +1750,25 @@ fn write_markdown(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn filtration_panels_are_never_empty() {
+        // A frame on the paper's scale keeps the paper's thresholds.
+        assert_eq!(
+            filtration_thresholds(5.8),
+            PAPER_FILTRATION_THRESHOLDS.to_vec()
+        );
+        // A 2D frame on the area scale (largest F 1.6): every threshold at or below its top.
+        let t = filtration_thresholds(1.6);
+        assert_eq!(t.len(), 8);
+        assert!(t[0] <= 1.6 * 0.95 && t[0] > 1.4, "{t:?}");
+        assert!(t.windows(2).all(|w| w[0] > w[1]), "{t:?}");
+        assert_eq!(t[7], 0.0);
+        assert_eq!(
+            filtration_thresholds(f64::NAN),
+            PAPER_FILTRATION_THRESHOLDS.to_vec()
+        );
+    }
 
     #[test]
     fn clipping_keeps_the_inside_part() {
