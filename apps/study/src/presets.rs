@@ -52,7 +52,10 @@ pub const PAPER_STRESSES: [f64; 8] = [0.1, 0.5, 1.0, 2.0, 5.0, 10.0, 50.0, 100.0
 /// study at σ̃ ∈ {1, 10, 100}: 3D φ = 0.56 at N = 1000 and 2000, 2D φ_A = 0.78 at N = 500,
 /// 1000 and 4000 (the report joins them with the main sweeps' points at the same state).
 /// 3D runs first: its points are the cheaper ones, so a campaign that runs for a few hours
-/// has whole 3D flow curves before the first 2D one.
+/// has whole 3D flow curves before the first 2D one. The 2D stresses are the paper's labels
+/// on this simulator's area scale; if the paper's 2D runs carried the reference simulator's
+/// older monolayer depth (apps/study/docs/force-scale: the likeliest reading), its state σ̃
+/// is this simulator's 2.8 σ̃, and 2D comparisons with its figures need both.
 pub fn full() -> Vec<PresetSweep> {
     let settings = SweepSettings {
         strain: CAMPAIGN_STRAIN,
