@@ -152,6 +152,25 @@ pub struct Config {
     pub frames_per_chunk: usize,
     /// Strain dropped as transient when the run summary averages.
     pub transient: f64,
+    /// Shear-jamming detection (stress control only): the step loop is cut into blocks of
+    /// this many steps, and a run whose relative viscosity over a whole block,
+    /// `σ̃ Δt / Δγ`, exceeds `jam_viscosity` (or whose strain did not advance over it) ends
+    /// as jammed. Under stress control a jammed state never reaches its end strain, so
+    /// without this the run would step forever. 0 turns the detection off.
+    pub jam_steps: u64,
+    /// The relative viscosity over a block of `jam_steps` steps above which the run counts as
+    /// jammed (default 10⁶: flowing runs stay below 10⁴, jammed ones pass 10⁹ within a few
+    /// steps; apps/suspension/README.md).
+    pub jam_viscosity: f64,
+    /// Guard: end this session cleanly (checkpoint written, outcome `stopped`, resumable)
+    /// once it has taken this many steps. A limit on one session's work, not part of the
+    /// run: not written to `run.toml` (`suspension resume --max-steps` sets it again).
+    #[serde(skip_serializing)]
+    pub max_steps: Option<u64>,
+    /// Guard: end this session cleanly once its step loop has run this many wall-clock
+    /// seconds (as `max_steps`; not written to `run.toml`).
+    #[serde(skip_serializing)]
+    pub max_wall: Option<f64>,
 }
 
 impl Default for Config {
@@ -185,6 +204,10 @@ impl Default for Config {
             skin: 1.0,
             frames_per_chunk: 50,
             transient: 1.0,
+            jam_steps: 1000,
+            jam_viscosity: 1e6,
+            max_steps: None,
+            max_wall: None,
         }
     }
 }
@@ -193,6 +216,28 @@ impl Default for Config {
 pub const PHI_MAX_2D: f64 = 0.84;
 /// Largest φ in 3D.
 pub const PHI_MAX_3D: f64 = 0.62;
+
+/// A lower bound on the memory per particle, in bytes: measured peak resident sizes are
+/// 1.7 kB (2D, `drag`, N = 8000), 2.3 kB (3D, `drag`, N = 2000) and 15 kB (2D, `full`,
+/// N = 2000) per particle, so a particle count refused on this bound could not have run.
+pub const BYTES_PER_PARTICLE: f64 = 1000.0;
+
+/// The bound on memory where the machine's is unknown (1 TiB).
+pub const MEMORY_FALLBACK: f64 = 1024.0 * 1024.0 * 1024.0 * 1024.0;
+
+/// This machine's physical memory in bytes (`MemTotal` of `/proc/meminfo`), or
+/// [`MEMORY_FALLBACK`] where that cannot be read.
+pub fn machine_memory() -> f64 {
+    std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|t| {
+            let line = t.lines().find(|l| l.starts_with("MemTotal:"))?;
+            let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+            Some(kib * 1024.0)
+        })
+        .filter(|b| b.is_finite() && *b > 0.0)
+        .unwrap_or(MEMORY_FALLBACK)
+}
 
 fn bad(key: &str, msg: impl Into<String>) -> SimError {
     SimError::Config {
@@ -360,6 +405,47 @@ impl Config {
         }
         if !(self.transient.is_finite() && self.transient >= 0.0) {
             return Err(bad("transient", "must be ≥ 0"));
+        }
+        positive("jam_viscosity", self.jam_viscosity)?;
+        if self.max_steps == Some(0) {
+            return Err(bad("max_steps", "must be at least 1"));
+        }
+        if let Some(w) = self.max_wall {
+            positive("max_wall", w)?;
+        }
+        self.check_memory(machine_memory())
+    }
+
+    /// A lower bound on the memory a run of this configuration needs, in bytes:
+    /// [`BYTES_PER_PARTICLE`] per particle.
+    pub fn memory_lower_bound(&self) -> f64 {
+        self.particles as f64 * BYTES_PER_PARTICLE
+    }
+
+    /// Refuses a particle count the checkpoint cannot index (32-bit contact indices) or whose
+    /// memory lower bound exceeds `available` bytes (the machine's, [`machine_memory`]), so
+    /// that an impossible run is refused with a message instead of aborting in an allocation.
+    pub fn check_memory(&self, available: f64) -> Result<(), SimError> {
+        let need = self.memory_lower_bound();
+        if need > available {
+            return Err(bad(
+                "particles",
+                format!(
+                    "{} particles need at least {:.3e} bytes ({BYTES_PER_PARTICLE} per particle), \
+                     more than this machine's {:.3e}",
+                    self.particles, need, available
+                ),
+            ));
+        }
+        if self.particles > u32::MAX as usize {
+            return Err(bad(
+                "particles",
+                format!(
+                    "{} is more than the {} that contact indices (32 bits) can address",
+                    self.particles,
+                    u32::MAX
+                ),
+            ));
         }
         Ok(())
     }

@@ -8,7 +8,7 @@
 //!
 //! # Running from Rust (what the study calls)
 //! ```no_run
-//! use suspension::{Config, RunStatus};
+//! use suspension::{Config, RunOutcome, RunStatus};
 //! use std::path::Path;
 //! let config = Config {
 //!     dim: 2,
@@ -19,15 +19,23 @@
 //!     ..Config::default()
 //! };
 //! let dir = Path::new("/tmp/run1");
-//! let summary = if suspension::is_finished(dir) {
-//!     suspension::resume(dir, false)? // a finished run is left alone; this re-reads its summary
+//! let summary = if suspension::is_over(dir) {
+//!     // A finished or jammed run is left alone; this re-reads its summary.
+//!     suspension::resume(dir, false)?
 //! } else if dir.join("run.toml").exists() {
-//!     suspension::resume(dir, false)? // continue a killed run
+//!     suspension::resume(dir, false)? // continue a killed or stopped run
 //! } else {
 //!     suspension::run(&config, dir, false)?
 //! };
-//! println!("eta_r = {}", summary.viscosity);
-//! assert_eq!(suspension::run_status(dir)?, RunStatus::Finished);
+//! match summary.outcome {
+//!     RunOutcome::Finished => println!("eta_r = {}", summary.viscosity),
+//!     RunOutcome::Jammed => println!("jammed at strain {}", summary.strain),
+//!     RunOutcome::Stopped => println!("stopped by a guard at strain {}", summary.strain),
+//! }
+//! assert!(matches!(
+//!     suspension::run_status(dir)?,
+//!     RunStatus::Finished | RunStatus::Jammed { .. }
+//! ));
 //! // Frames: suspension::frames_io::read_run(&dir.join("frames"))
 //! # Ok::<(), suspension::SimError>(())
 //! ```
@@ -67,8 +75,8 @@ pub use config::{Config, Control, Fidelity, FrameFormat, FrictionBound};
 pub use error::SimError;
 pub use frame::{Frame, Interaction, InteractionKind};
 pub use run::{
-    is_finished, resume, resume_with, run, run_status, run_with, RunOptions, RunStatus, RunSummary,
-    LFDEM_SUBDIR,
+    is_finished, is_over, resume, resume_with, run, run_status, run_with, JamWatch, RunOptions,
+    RunOutcome, RunStatus, RunSummary, LFDEM_SUBDIR,
 };
 pub use sim::Simulation;
 pub use space::{Dim2, Dim3, Space};

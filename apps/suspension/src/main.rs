@@ -3,15 +3,29 @@
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
+use std::process::ExitCode;
 use suspension::sparse_hydro::SolverMethod;
-use suspension::{Config, Fidelity, FrameFormat, FrictionBound, RunSummary};
+use suspension::{Config, Fidelity, FrameFormat, FrictionBound, RunOutcome, RunSummary};
+
+/// Exit status of a run that ended shear-jammed (`run`, `resume`).
+const EXIT_JAMMED: u8 = 3;
+/// Exit status of a run stopped by `--max-steps` / `--max-wall` (resumable).
+const EXIT_STOPPED: u8 = 4;
+
+/// The exit statuses, for `--help`.
+const EXIT_HELP: &str = "Exit status of `run` and `resume`: 0 finished (end strain reached), \
+    1 error (one line on stderr says what was wrong), 2 bad command line, 3 jammed (the flow \
+    stopped before the end strain: eta_r is infinite; a resume does not continue it), 4 \
+    stopped by --max-steps or --max-wall (checkpoint written: `suspension resume DIR` \
+    continues). `validate` exits 0 when its grid ran, jammed points included.";
 
 #[derive(Parser)]
 #[command(
     name = "suspension",
     version,
     about = "2D/3D dense frictional suspensions under \
-    stress- or rate-controlled Lees-Edwards shear (model: PHYSICS.md)"
+    stress- or rate-controlled Lees-Edwards shear (model: PHYSICS.md)",
+    after_help = EXIT_HELP
 )]
 struct Cli {
     #[command(subcommand)]
@@ -21,6 +35,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Start a run into a new directory.
+    #[command(after_help = EXIT_HELP)]
     Run(Box<RunArgs>),
     /// Flow curves against the literature: runs (or resumes) a grid of state points, then
     /// writes validate.csv, validate.md (table, φ_J fits, checks) and flow_curve.png.
@@ -53,13 +68,21 @@ enum Command {
         #[arg(long, value_name = "CSV")]
         record: Option<PathBuf>,
     },
-    /// Continue a killed run from its last checkpoint.
+    /// Continue a killed or stopped run from its last checkpoint (a finished or jammed one
+    /// is left alone and its summary printed).
+    #[command(after_help = EXIT_HELP)]
     Resume {
         /// The run directory.
         dir: PathBuf,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+        /// End this session cleanly after this many steps (checkpoint, exit status 4).
+        #[arg(long = "max-steps")]
+        max_steps: Option<u64>,
+        /// End this session cleanly after this many seconds of stepping (as --max-steps).
+        #[arg(long = "max-wall")]
+        max_wall: Option<f64>,
     },
 }
 
@@ -126,6 +149,23 @@ struct RunArgs {
     /// Frames per chunk file (a checkpoint at each chunk).
     #[arg(long = "frames-per-chunk")]
     frames_per_chunk: Option<usize>,
+    /// Strain left out of the summary's averages (default 1): the frames at or past it are
+    /// averaged, so one beyond the end strain leaves nothing and is refused.
+    #[arg(long)]
+    transient: Option<f64>,
+    /// Jamming test: blocks of this many steps (default 1000; 0 turns the test off).
+    #[arg(long = "jam-steps")]
+    jam_steps: Option<u64>,
+    /// Jamming test: a block whose viscosity σ̃ Δt / Δγ exceeds this means jammed
+    /// (default 1e6).
+    #[arg(long = "jam-viscosity")]
+    jam_viscosity: Option<f64>,
+    /// End the run cleanly after this many steps (checkpoint, exit status 4, resumable).
+    #[arg(long = "max-steps")]
+    max_steps: Option<u64>,
+    /// End the run cleanly after this many seconds of stepping (as --max-steps).
+    #[arg(long = "max-wall")]
+    max_wall: Option<f64>,
     /// Output directory.
     #[arg(long)]
     out: PathBuf,
@@ -207,14 +247,40 @@ fn build_config(a: &RunArgs) -> Result<Config> {
     if let Some(v) = a.frames_per_chunk {
         c.frames_per_chunk = v;
     }
+    if let Some(v) = a.transient {
+        c.transient = v;
+    }
+    if let Some(v) = a.jam_steps {
+        c.jam_steps = v;
+    }
+    if let Some(v) = a.jam_viscosity {
+        c.jam_viscosity = v;
+    }
+    if let Some(v) = a.max_steps {
+        c.max_steps = Some(v);
+    }
+    if let Some(v) = a.max_wall {
+        c.max_wall = Some(v);
+    }
     c.validate()?;
+    // Refused here, before any work: the summary averages the frames at or past the
+    // transient only, and the last frame is the one at the end strain.
+    anyhow::ensure!(
+        c.transient <= c.strain,
+        "config key `transient`: {} is beyond the end strain {}, so no frame would be \
+         averaged; give one up to the end strain (--transient, or `transient` in the scene file)",
+        c.transient,
+        c.strain
+    );
     Ok(c)
 }
 
-fn report(s: &RunSummary) {
+/// Prints the summary and returns the exit status its outcome calls for; a finished run with
+/// no frame past its transient is an error (nothing was averaged).
+fn report(s: &RunSummary, transient: f64) -> Result<ExitCode> {
     println!(
         "{} {}D N={}: {} frames, {} steps, strain {:.4}, {:.1} s",
-        if s.finished { "finished" } else { "stopped" },
+        s.outcome.as_str(),
         s.dim,
         s.particles,
         s.frames,
@@ -222,16 +288,29 @@ fn report(s: &RunSummary) {
         s.strain,
         s.wall_seconds
     );
+    if s.outcome == RunOutcome::Jammed {
+        println!(
+            "  eta_r = inf (jammed: the flow stopped at strain {:.4})",
+            s.strain
+        );
+    } else if s.averaged_frames == 0 {
+        println!("  no frames after the transient (strain {transient}): nothing averaged");
+    } else {
+        println!(
+            "  eta_r = {:.4}  <shear rate> = {:.4e}  contacts/particle = {:.3}  frictional = {:.1}%",
+            s.viscosity,
+            s.mean_shear_rate,
+            s.contacts_per_particle,
+            100.0 * s.frictional_fraction
+        );
+    }
+    let mean_overlap = if s.averaged_frames > 0 {
+        format!("mean {:.2e} a, ", s.mean_overlap)
+    } else {
+        String::new()
+    };
     println!(
-        "  eta_r = {:.4}  <shear rate> = {:.4e}  contacts/particle = {:.3}  frictional = {:.1}%",
-        s.viscosity,
-        s.mean_shear_rate,
-        s.contacts_per_particle,
-        100.0 * s.frictional_fraction
-    );
-    println!(
-        "  overlap: mean {:.2e} a, max {:.2e} a  (kn = {:.4}, Coulomb bound: {})",
-        s.mean_overlap,
+        "  overlap: {mean_overlap}max {:.2e} a  (kn = {:.4}, Coulomb bound: {})",
         s.max_overlap,
         s.kn,
         if s.friction_bound == "fn" {
@@ -241,10 +320,35 @@ fn report(s: &RunSummary) {
         }
     );
     println!("  outputs in {}", s.dir.display());
+    match s.outcome {
+        RunOutcome::Finished => {
+            anyhow::ensure!(
+                s.averaged_frames > 0,
+                "{}: no frames after the transient (strain {transient}, the run ends at {}): \
+                 nothing was averaged",
+                s.dir.display(),
+                s.strain
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        RunOutcome::Jammed => Ok(ExitCode::from(EXIT_JAMMED)),
+        RunOutcome::Stopped => {
+            println!(
+                "  stopped by a guard; `suspension resume {}` continues",
+                s.dir.display()
+            );
+            Ok(ExitCode::from(EXIT_STOPPED))
+        }
+    }
 }
 
-fn resume_dir(dir: &Path, quiet: bool) -> Result<RunSummary> {
-    suspension::resume(dir, !quiet).with_context(|| format!("resuming {}", dir.display()))
+fn resume_dir(dir: &Path, opts: &suspension::RunOptions) -> Result<(RunSummary, f64)> {
+    let summary = suspension::resume_with(dir, opts)
+        .with_context(|| format!("resuming {}", dir.display()))?;
+    let text = std::fs::read_to_string(dir.join(suspension::output::RUN_TOML))
+        .with_context(|| format!("reading {}", dir.display()))?;
+    let transient = Config::from_run_toml(&text)?.transient;
+    Ok((summary, transient))
 }
 
 fn validate(
@@ -333,9 +437,20 @@ fn validate(
     Ok(())
 }
 
-fn main() -> Result<()> {
+fn main() -> ExitCode {
+    match run_cli() {
+        Ok(code) => code,
+        Err(e) => {
+            // One line: the context chain joined by ": ".
+            eprintln!("Error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run_cli() -> Result<ExitCode> {
     let cli = Cli::parse();
-    let summary = match cli.command {
+    let (summary, transient) = match cli.command {
         Command::Validate {
             quick,
             strain,
@@ -345,7 +460,7 @@ fn main() -> Result<()> {
             report_only,
             record,
         } => {
-            return validate(
+            validate(
                 quick,
                 strain,
                 fidelity,
@@ -353,15 +468,34 @@ fn main() -> Result<()> {
                 report_only,
                 record.as_deref(),
                 &out,
-            )
+            )?;
+            return Ok(ExitCode::SUCCESS);
         }
         Command::Run(a) => {
             let c = build_config(&a)?;
-            suspension::run(&c, &a.out, !a.quiet)
-                .with_context(|| format!("running into {}", a.out.display()))?
+            let s = suspension::run(&c, &a.out, !a.quiet)
+                .with_context(|| format!("running into {}", a.out.display()))?;
+            (s, c.transient)
         }
-        Command::Resume { dir, quiet } => resume_dir(&dir, quiet)?,
+        Command::Resume {
+            dir,
+            quiet,
+            max_steps,
+            max_wall,
+        } => {
+            anyhow::ensure!(max_steps != Some(0), "--max-steps must be at least 1");
+            anyhow::ensure!(
+                max_wall.is_none_or(|w| w.is_finite() && w > 0.0),
+                "--max-wall must be a positive number of seconds"
+            );
+            let opts = suspension::RunOptions {
+                progress: !quiet,
+                max_steps,
+                max_wall,
+                ..Default::default()
+            };
+            resume_dir(&dir, &opts)?
+        }
     };
-    report(&summary);
-    Ok(())
+    report(&summary, transient)
 }

@@ -1,14 +1,17 @@
 //! Run-directory files other than the frames: the rheology series (`rheology.csv`) and the
 //! checkpoint (`checkpoint.bin`), both replaced atomically where it matters.
 //!
-//! Checkpoint format (little endian, version 2): magic `SUSPCKPT`, `u32` version, `u32` dim,
-//! `u64` N, `u64` hash of `run.toml`, `u8` finished, `u64` step, `f64` time, `f64` strain,
+//! Checkpoint format (little endian, version 3): magic `SUSPCKPT`, `u32` version, `u32` dim,
+//! `u64` N, `u64` hash of `run.toml`, `u8` state (0 running, 1 finished, 2 jammed, 3 stopped
+//! by a guard; versions 1 and 2 write only 0 and 1), `u64` step, `f64` time, `f64` strain,
 //! `u64` frames written, `u64` chunks written, `3 f64` box lengths, `N f64` radii, `N·3 f64`
 //! positions, `N·4 f64` orientations, `u64` M, then M × (`u32` i, `u32` j, `3 f64` stretch),
 //! then the previous step's velocity solutions (the solver's initial guesses) `q0` and `q1`
 //! as `N × (3 + 3) f64` each, `f64` implicit-spring step, `f64` wall seconds of the step loop
-//! so far, and a trailing `u64` FNV-1a checksum of everything before it (version 1 lacks the
-//! two `f64`s before the checksum; it reads as an explicit run with no wall time recorded).
+//! so far, the jamming watch's block start (`u64` step, `u64::MAX` for none, `f64` time,
+//! `f64` strain), and a trailing `u64` FNV-1a checksum of everything before it (version 2
+//! lacks the block start: its first block after a resume is not judged; version 1 also lacks
+//! the two `f64`s before it and reads as an explicit run with no wall time recorded).
 //! Floats are stored as their bits, so a resumed run continues bit for bit.
 
 use crate::contact::ContactMemory;
@@ -201,15 +204,74 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 }
 
 const MAGIC: &[u8; 8] = b"SUSPCKPT";
-const VERSION: u32 = 2;
+const VERSION: u32 = 3;
+
+/// Where the run stood when a checkpoint was written (its `state` byte).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Progress {
+    /// Going on: written at a chunk boundary (or the run was killed after it).
+    Running,
+    /// The end strain was reached and every output is complete.
+    Finished,
+    /// Ended as shear-jammed before its end strain; over, not to be continued.
+    Jammed,
+    /// Ended by a guard (`max_steps`, `max_wall`); `resume` continues it.
+    Stopped,
+}
+
+impl Progress {
+    fn to_byte(self) -> u8 {
+        match self {
+            Progress::Running => 0,
+            Progress::Finished => 1,
+            Progress::Jammed => 2,
+            Progress::Stopped => 3,
+        }
+    }
+
+    fn from_byte(b: u8) -> Option<Progress> {
+        Some(match b {
+            0 => Progress::Running,
+            1 => Progress::Finished,
+            2 => Progress::Jammed,
+            3 => Progress::Stopped,
+            _ => return None,
+        })
+    }
+
+    /// Whether the run is over (finished or jammed): `resume` only re-reads its summary.
+    pub fn is_over(self) -> bool {
+        matches!(self, Progress::Finished | Progress::Jammed)
+    }
+}
+
+/// The start of the jamming watch's current block of steps: step, time and strain there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BlockStart {
+    /// Step count at the start of the block.
+    pub step: u64,
+    /// Time there.
+    pub time: f64,
+    /// Strain there.
+    pub strain: f64,
+}
+
+impl BlockStart {
+    /// Where a fresh run's first block starts: step 0, time 0, strain 0.
+    pub const ORIGIN: BlockStart = BlockStart {
+        step: 0,
+        time: 0.0,
+        strain: 0.0,
+    };
+}
 
 /// Everything needed to continue a run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Checkpoint<S: Space> {
     /// Hash of the `run.toml` text the run was started with.
     pub config_hash: u64,
-    /// Whether the run reached its end strain.
-    pub finished: bool,
+    /// Where the run stood.
+    pub progress: Progress,
     /// Steps taken.
     pub step: u64,
     /// Time.
@@ -238,6 +300,8 @@ pub struct Checkpoint<S: Space> {
     pub spring_dt: f64,
     /// Wall time of the step loop up to this checkpoint, over all sessions (seconds).
     pub wall_seconds: f64,
+    /// Start of the jamming watch's current block (`None`: no block under way).
+    pub block_start: Option<BlockStart>,
 }
 
 struct Reader<'a> {
@@ -275,7 +339,7 @@ impl<S: Space> Checkpoint<S> {
         b.extend_from_slice(&(S::DIM as u32).to_le_bytes());
         b.extend_from_slice(&(n as u64).to_le_bytes());
         b.extend_from_slice(&self.config_hash.to_le_bytes());
-        b.push(self.finished as u8);
+        b.push(self.progress.to_byte());
         b.extend_from_slice(&self.step.to_le_bytes());
         let f = |b: &mut Vec<u8>, x: f64| b.extend_from_slice(&x.to_bits().to_le_bytes());
         f(&mut b, self.time);
@@ -315,6 +379,18 @@ impl<S: Space> Checkpoint<S> {
         }
         f(&mut b, self.spring_dt);
         f(&mut b, self.wall_seconds);
+        match self.block_start {
+            Some(s) => {
+                b.extend_from_slice(&s.step.to_le_bytes());
+                f(&mut b, s.time);
+                f(&mut b, s.strain);
+            }
+            None => {
+                b.extend_from_slice(&u64::MAX.to_le_bytes());
+                f(&mut b, 0.0);
+                f(&mut b, 0.0);
+            }
+        }
         let sum = fnv1a(&b);
         b.extend_from_slice(&sum.to_le_bytes());
         b
@@ -333,7 +409,7 @@ impl<S: Space> Checkpoint<S> {
         let mut r = Reader { bytes: body, at: 8 };
         let short = || "truncated".to_string();
         let version = r.u32().ok_or_else(short)?;
-        if version != VERSION && version != 1 {
+        if !(1..=VERSION).contains(&version) {
             return Err(format!(
                 "format version {version}, this program reads 1 to {VERSION}"
             ));
@@ -347,7 +423,10 @@ impl<S: Space> Checkpoint<S> {
             return Err(format!("implausible particle count {n}"));
         }
         let config_hash = r.u64().ok_or_else(short)?;
-        let finished = r.u8().ok_or_else(short)? != 0;
+        let state = r.u8().ok_or_else(short)?;
+        let progress = Progress::from_byte(state)
+            .filter(|p| version >= 3 || matches!(p, Progress::Running | Progress::Finished))
+            .ok_or_else(|| format!("unknown run state {state} (format version {version})"))?;
         let step = r.u64().ok_or_else(short)?;
         let time = r.f64().ok_or_else(short)?;
         let strain = r.f64().ok_or_else(short)?;
@@ -417,12 +496,20 @@ impl<S: Space> Checkpoint<S> {
         } else {
             (r.f64().ok_or_else(short)?, r.f64().ok_or_else(short)?)
         };
+        let block_start = if version < 3 {
+            None
+        } else {
+            let step = r.u64().ok_or_else(short)?;
+            let time = r.f64().ok_or_else(short)?;
+            let strain = r.f64().ok_or_else(short)?;
+            (step != u64::MAX).then_some(BlockStart { step, time, strain })
+        };
         if r.at != body.len() {
             return Err(format!("{} unexpected trailing bytes", body.len() - r.at));
         }
         Ok(Checkpoint {
             config_hash,
-            finished,
+            progress,
             step,
             time,
             strain,
@@ -437,6 +524,7 @@ impl<S: Space> Checkpoint<S> {
             q1,
             spring_dt,
             wall_seconds,
+            block_start,
         })
     }
 
@@ -479,7 +567,7 @@ mod tests {
     fn sample() -> Checkpoint<Dim3> {
         Checkpoint {
             config_hash: 42,
-            finished: false,
+            progress: Progress::Running,
             step: 17,
             time: 0.125,
             strain: 0.1 + 0.2,
@@ -500,6 +588,11 @@ mod tests {
             q0: vec![Gen::zero(); 2],
             spring_dt: 2.5e-4,
             wall_seconds: 12.5,
+            block_start: Some(BlockStart {
+                step: 1000,
+                time: 1.0 / 3.0,
+                strain: 0.25,
+            }),
             q1: vec![
                 Gen {
                     v: Vector3::new(0.1, 0.2, 0.3),
@@ -512,31 +605,57 @@ mod tests {
 
     #[test]
     fn checkpoint_round_trips_bit_for_bit() {
-        let c = sample();
-        let back = Checkpoint::<Dim3>::from_bytes(&c.to_bytes()).unwrap();
-        assert_eq!(c, back);
+        for progress in [
+            Progress::Running,
+            Progress::Finished,
+            Progress::Jammed,
+            Progress::Stopped,
+        ] {
+            for block_start in [None, sample().block_start] {
+                let c = Checkpoint {
+                    progress,
+                    block_start,
+                    ..sample()
+                };
+                let back = Checkpoint::<Dim3>::from_bytes(&c.to_bytes()).unwrap();
+                assert_eq!(c, back);
+            }
+        }
+    }
+
+    /// The current bytes of `c` cut by `cut` bytes before the checksum, relabelled as
+    /// `version` (with the state byte set to `state`) and checksummed again.
+    fn older(c: &Checkpoint<Dim3>, cut: usize, version: u32, state: u8) -> Vec<u8> {
+        let now = c.to_bytes();
+        let mut b = now[..now.len() - 8 - cut].to_vec();
+        b[8..12].copy_from_slice(&version.to_le_bytes());
+        b[32] = state;
+        let sum = fnv1a(&b);
+        b.extend_from_slice(&sum.to_le_bytes());
+        b
     }
 
     #[test]
-    fn a_version_1_checkpoint_reads_as_explicit_with_no_wall_time() {
-        // Version 1 is version 2 without the two trailing floats.
+    fn older_checkpoints_read_and_newer_or_unknown_ones_are_refused() {
         let c = sample();
-        let v2 = c.to_bytes();
-        let mut v1 = v2[..v2.len() - 8 - 16].to_vec();
-        v1[8..12].copy_from_slice(&1u32.to_le_bytes());
-        let sum = fnv1a(&v1);
-        v1.extend_from_slice(&sum.to_le_bytes());
-        let back = Checkpoint::<Dim3>::from_bytes(&v1).unwrap();
+        // Version 2 is version 3 without the block start: no block is under way.
+        let back = Checkpoint::<Dim3>::from_bytes(&older(&c, 24, 2, 1)).unwrap();
+        assert_eq!(back.block_start, None);
+        assert_eq!(back.progress, Progress::Finished);
+        assert_eq!((back.spring_dt, back.wall_seconds), (2.5e-4, 12.5));
+        // Version 2 knew only running and finished.
+        let e = Checkpoint::<Dim3>::from_bytes(&older(&c, 24, 2, 2)).unwrap_err();
+        assert!(e.contains("unknown run state 2"), "{e}");
+        // Version 1 also lacks the two floats before it.
+        let back = Checkpoint::<Dim3>::from_bytes(&older(&c, 24 + 16, 1, 0)).unwrap();
         assert_eq!((back.spring_dt, back.wall_seconds), (0.0, 0.0));
         assert_eq!(back.positions, c.positions);
         assert_eq!(back.q1, c.q1);
-        let mut v3 = v2.clone();
-        v3[8..12].copy_from_slice(&3u32.to_le_bytes());
-        let n = v3.len();
-        let sum = fnv1a(&v3[..n - 8]);
-        v3[n - 8..].copy_from_slice(&sum.to_le_bytes());
-        let e = Checkpoint::<Dim3>::from_bytes(&v3).unwrap_err();
-        assert!(e.contains("version 3"), "{e}");
+        assert_eq!(back.progress, Progress::Running);
+        let e = Checkpoint::<Dim3>::from_bytes(&older(&c, 0, 4, 0)).unwrap_err();
+        assert!(e.contains("version 4"), "{e}");
+        let e = Checkpoint::<Dim3>::from_bytes(&older(&c, 0, 3, 7)).unwrap_err();
+        assert!(e.contains("unknown run state 7"), "{e}");
     }
 
     #[test]

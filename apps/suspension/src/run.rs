@@ -5,8 +5,8 @@ use crate::error::SimError;
 use crate::frame::Frame;
 use crate::frames_io::{self, FRAMES_SUBDIR};
 use crate::output::{
-    fnv1a, read_rheology, truncate_rheology, write_atomic, Checkpoint, RheologyRow,
-    CHECKPOINT_FILE, RHEOLOGY_FILE, RUN_TOML,
+    fnv1a, read_rheology, truncate_rheology, write_atomic, BlockStart, Checkpoint, Progress,
+    RheologyRow, CHECKPOINT_FILE, RHEOLOGY_FILE, RUN_TOML,
 };
 use crate::sim::Simulation;
 use crate::space::{Dim2, Dim3, Space};
@@ -28,6 +28,86 @@ pub struct RunOptions {
     /// state point, so that runs going on at once (`validate --jobs`) each keep a line;
     /// `None`: a bar of its own when `progress`.
     pub progress_group: Option<MultiProgress>,
+    /// Guard: end this session cleanly (checkpoint, outcome [`RunOutcome::Stopped`]) after
+    /// this many steps of it; overrides the configuration's `max_steps`.
+    pub max_steps: Option<u64>,
+    /// Guard: end this session cleanly after this many seconds of its step loop; overrides
+    /// the configuration's `max_wall`.
+    pub max_wall: Option<f64>,
+}
+
+/// How a run (or this session of it) ended.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum RunOutcome {
+    /// The end strain was reached.
+    Finished,
+    /// Shear-jammed before the end strain (see [`JamWatch`]): over, with η_r infinite.
+    Jammed,
+    /// Ended before the end strain by a guard (`max_steps`, `max_wall`) or by
+    /// [`RunOptions::stop_after_steps`]; `resume` continues it.
+    #[default]
+    Stopped,
+}
+
+impl RunOutcome {
+    /// The outcome's name in summaries and tables (`finished`, `jammed`, `stopped`).
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            RunOutcome::Finished => "finished",
+            RunOutcome::Jammed => "jammed",
+            RunOutcome::Stopped => "stopped",
+        }
+    }
+}
+
+/// Shear-jamming detection under stress control. The step loop is cut into blocks of
+/// `jam_steps` steps, aligned on the step count (so a resumed run judges the blocks an
+/// uninterrupted one does: the checkpoint carries the current block's start); a block over
+/// which the relative viscosity `σ̃ Δt / Δγ` exceeds `jam_viscosity`, the strain advancing by
+/// `Δγ ≤ σ̃ Δt / jam_viscosity` in the time `Δt` the block took (`Δγ ≤ 0` included), is
+/// jammed. Both numbers are dimensionless; a viscosity is what stress control measures.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JamWatch {
+    steps: u64,
+    viscosity: f64,
+    stress: f64,
+    start: Option<BlockStart>,
+}
+
+impl JamWatch {
+    /// The watch `config` asks for, continuing the block that began at `start`; `None` under
+    /// rate control (the strain advances at the imposed rate) or with `jam_steps = 0`.
+    pub fn new(config: &Config, start: Option<BlockStart>) -> Option<JamWatch> {
+        match config.control() {
+            Control::Stress(stress) if config.jam_steps > 0 => Some(JamWatch {
+                steps: config.jam_steps,
+                viscosity: config.jam_viscosity,
+                stress,
+                start,
+            }),
+            _ => None,
+        }
+    }
+
+    /// Takes the state after a step; true when it closes a whole block that was jammed.
+    pub fn observe(&mut self, step: u64, time: f64, strain: f64) -> bool {
+        if !step.is_multiple_of(self.steps) {
+            return false;
+        }
+        let jammed = match self.start {
+            Some(s) if s.step + self.steps == step => {
+                (strain - s.strain) * self.viscosity < self.stress * (time - s.time)
+            }
+            _ => false,
+        };
+        self.start = Some(BlockStart { step, time, strain });
+        jammed
+    }
+
+    /// Start of the block under way (what a checkpoint keeps).
+    pub fn block_start(&self) -> Option<BlockStart> {
+        self.start
+    }
 }
 
 /// What a run (or the finished part of one) produced, from its rheology series.
@@ -41,8 +121,13 @@ pub struct RunSummary {
     pub particles: usize,
     /// Whether the end strain was reached.
     pub finished: bool,
+    /// How the run (or this session of it) ended.
+    pub outcome: RunOutcome,
     /// Frames (= rheology rows) on disk.
     pub frames: usize,
+    /// Frames past the transient, which the averages below are over (0: the averages are
+    /// NaN, nothing having been measured there).
+    pub averaged_frames: usize,
     /// Steps taken in total.
     pub steps: u64,
     /// Strain reached.
@@ -50,10 +135,11 @@ pub struct RunSummary {
     /// Wall time of the step loop over all sessions up to now (a session killed between
     /// checkpoints loses the time since its last one; checkpoints of format 1 recorded none).
     pub wall_seconds: f64,
-    /// Mean shear rate over frames past the transient.
+    /// Mean shear rate over frames past the transient (0 for a jammed run: its flow
+    /// stopped).
     pub mean_shear_rate: f64,
     /// Relative viscosity past the transient: σ̃/⟨γ̇⟩ under stress control, ⟨σ⟩/γ̇ under rate
-    /// control.
+    /// control; infinite for a jammed run.
     pub viscosity: f64,
     /// Mean contacts per particle past the transient.
     pub contacts_per_particle: f64,
@@ -81,8 +167,21 @@ pub enum RunStatus {
         /// Frames at the last checkpoint.
         frames: u64,
     },
+    /// Ended by a guard (`max_steps`, `max_wall`) at `strain` with `frames` written;
+    /// `resume` continues it.
+    Stopped {
+        /// Strain where it stopped.
+        strain: f64,
+        /// Frames written.
+        frames: u64,
+    },
     /// The end strain was reached and every output is complete.
     Finished,
+    /// Shear-jammed at `strain`, before the end strain: over (`resume` does not continue it).
+    Jammed {
+        /// Strain where it jammed.
+        strain: f64,
+    },
 }
 
 /// Runs `config` into `out_dir` (created; must not already hold a run) and returns the summary.
@@ -97,7 +196,9 @@ pub fn run(config: &Config, out_dir: &Path, progress: bool) -> Result<RunSummary
     )
 }
 
-/// [`run`] with explicit options.
+/// [`run`] with explicit options. Everything that can refuse the configuration (its keys,
+/// memory, the box, the initial packing) is checked before anything is written, so a refused
+/// run leaves no `run.toml` behind to block a rerun.
 pub fn run_with(
     config: &Config,
     out_dir: &Path,
@@ -112,27 +213,47 @@ pub fn run_with(
                 .into(),
         });
     }
-    fs::create_dir_all(out_dir).map_err(|e| SimError::io(out_dir, e))?;
     let resolved = config.resolved();
     let text = resolved.to_run_toml()?;
-    write_atomic(&out_dir.join(RUN_TOML), text.as_bytes())?;
-    start_fresh(&resolved, out_dir, fnv1a(text.as_bytes()), opts)
+    let hash = fnv1a(text.as_bytes());
+    match config.dim {
+        2 => {
+            let sim = Simulation::<Dim2>::new(&resolved)?;
+            start_fresh(sim, out_dir, Some(&text), hash, opts)
+        }
+        _ => {
+            let sim = Simulation::<Dim3>::new(&resolved)?;
+            start_fresh(sim, out_dir, Some(&text), hash, opts)
+        }
+    }
 }
 
-fn start_fresh(
-    config: &Config,
+/// Starts `sim` (a fresh simulation) in `dir`: writes `run_toml` first when given (a new run),
+/// else keeps the `run.toml` there (a run killed before its first checkpoint); `hash` is that
+/// file's.
+fn start_fresh<S: Space>(
+    sim: Simulation<S>,
     dir: &Path,
+    run_toml: Option<&str>,
     hash: u64,
     opts: &RunOptions,
 ) -> Result<RunSummary, SimError> {
+    if let Some(text) = run_toml {
+        fs::create_dir_all(dir).map_err(|e| SimError::io(dir, e))?;
+        write_atomic(&dir.join(RUN_TOML), text.as_bytes())?;
+    }
     frames_io::remove_chunks_from(&dir.join(FRAMES_SUBDIR), 0)
         .map_err(|e| SimError::Frames(e.to_string()))?;
     write_atomic(&dir.join(RHEOLOGY_FILE), RheologyRow::header().as_bytes())?;
     let _ = fs::remove_file(dir.join(CHECKPOINT_FILE));
-    match config.dim {
-        2 => drive(Simulation::<Dim2>::new(config)?, dir, hash, 0, 0, 0.0, opts),
-        _ => drive(Simulation::<Dim3>::new(config)?, dir, hash, 0, 0, 0.0, opts),
-    }
+    let session = Session {
+        hash,
+        frames: 0,
+        chunks: 0,
+        wall_before: 0.0,
+        block_start: Some(BlockStart::ORIGIN),
+    };
+    drive(sim, dir, session, opts)
 }
 
 fn read_run_toml(dir: &Path) -> Result<(Config, u64), SimError> {
@@ -201,7 +322,7 @@ fn resume_dim<S: Space>(
                 ),
             });
         }
-        return start_fresh(config, dir, hash, opts);
+        return start_fresh(Simulation::<S>::new(config)?, dir, None, hash, opts);
     };
     if ck.config_hash != hash {
         return Err(SimError::Checkpoint {
@@ -222,8 +343,28 @@ fn resume_dim<S: Space>(
     frames_io::remove_chunks_from(frames_dir, ck.chunks as usize)
         .map_err(|e| SimError::Frames(e.to_string()))?;
     truncate_rheology(&dir.join(RHEOLOGY_FILE), ck.frames as usize)?;
-    if ck.finished {
-        return summarize(config, dir, true, ck.step, ck.strain, ck.wall_seconds);
+    match ck.progress {
+        Progress::Finished => {
+            return summarize(
+                config,
+                dir,
+                RunOutcome::Finished,
+                ck.step,
+                ck.strain,
+                ck.wall_seconds,
+            )
+        }
+        Progress::Jammed => {
+            return summarize(
+                config,
+                dir,
+                RunOutcome::Jammed,
+                ck.step,
+                ck.strain,
+                ck.wall_seconds,
+            )
+        }
+        Progress::Running | Progress::Stopped => {}
     }
     let box0 = match S::DIM {
         2 => graph_persistence::PeriodicBox::new_2d(ck.box_lengths[0], ck.box_lengths[1])?,
@@ -246,7 +387,14 @@ fn resume_dim<S: Space>(
     )?;
     sim.set_guesses(ck.q0, ck.q1);
     sim.spring_dt = ck.spring_dt;
-    drive(sim, dir, hash, ck.frames, ck.chunks, ck.wall_seconds, opts)
+    let session = Session {
+        hash,
+        frames: ck.frames,
+        chunks: ck.chunks,
+        wall_before: ck.wall_seconds,
+        block_start: ck.block_start,
+    };
+    drive(sim, dir, session, opts)
 }
 
 /// Where the run in `dir` stands (reads `run.toml` and the checkpoint only).
@@ -256,12 +404,14 @@ pub fn run_status(dir: &Path) -> Result<RunStatus, SimError> {
     }
     let (config, _) = read_run_toml(dir)?;
     let found = match config.dim {
-        2 => Checkpoint::<Dim2>::load(dir)?.map(|c| (c.finished, c.strain, c.frames)),
-        _ => Checkpoint::<Dim3>::load(dir)?.map(|c| (c.finished, c.strain, c.frames)),
+        2 => Checkpoint::<Dim2>::load(dir)?.map(|c| (c.progress, c.strain, c.frames)),
+        _ => Checkpoint::<Dim3>::load(dir)?.map(|c| (c.progress, c.strain, c.frames)),
     };
     Ok(match found {
-        Some((true, _, _)) => RunStatus::Finished,
-        Some((false, strain, frames)) => RunStatus::InProgress { strain, frames },
+        Some((Progress::Finished, _, _)) => RunStatus::Finished,
+        Some((Progress::Jammed, strain, _)) => RunStatus::Jammed { strain },
+        Some((Progress::Stopped, strain, frames)) => RunStatus::Stopped { strain, frames },
+        Some((Progress::Running, strain, frames)) => RunStatus::InProgress { strain, frames },
         None => RunStatus::InProgress {
             strain: 0.0,
             frames: 0,
@@ -274,18 +424,39 @@ pub fn is_finished(dir: &Path) -> bool {
     matches!(run_status(dir), Ok(RunStatus::Finished))
 }
 
+/// Whether the run in `dir` is over, finished or jammed, so that `resume` would only re-read
+/// its summary (false for anything unreadable).
+pub fn is_over(dir: &Path) -> bool {
+    matches!(
+        run_status(dir),
+        Ok(RunStatus::Finished | RunStatus::Jammed { .. })
+    )
+}
+
+/// What the step loop of a session starts from besides the simulation: the `run.toml` hash,
+/// frames and chunks on disk, earlier sessions' wall time, the jamming watch's block.
+struct Session {
+    hash: u64,
+    frames: u64,
+    chunks: u64,
+    wall_before: f64,
+    block_start: Option<BlockStart>,
+}
+
+#[allow(clippy::too_many_arguments)]
 fn checkpoint<S: Space>(
     sim: &Simulation<S>,
     dir: &Path,
     hash: u64,
     frames: u64,
     chunks: u64,
-    finished: bool,
+    progress: Progress,
     wall_seconds: f64,
+    block_start: Option<BlockStart>,
 ) -> Result<(), SimError> {
     Checkpoint::<S> {
         config_hash: hash,
-        finished,
+        progress,
         step: sim.step,
         time: sim.time,
         strain: sim.strain,
@@ -300,6 +471,7 @@ fn checkpoint<S: Space>(
         q1: sim.state.q1.clone(),
         spring_dt: sim.spring_dt,
         wall_seconds,
+        block_start,
     }
     .save(dir)
 }
@@ -373,19 +545,28 @@ fn done_with(pb: &ProgressBar, opts: &RunOptions) {
 }
 
 /// The step loop: compute, emit frames/rows when due, write chunks and checkpoints at chunk
-/// boundaries, advance. `wall_before`: the step-loop wall time of earlier sessions.
+/// boundaries, advance; and end the run where it jams or a guard says so.
 fn drive<S: Space>(
     mut sim: Simulation<S>,
     dir: &Path,
-    hash: u64,
-    mut frames: u64,
-    mut chunks: u64,
-    wall_before: f64,
+    session: Session,
     opts: &RunOptions,
 ) -> Result<RunSummary, SimError> {
+    let Session {
+        hash,
+        mut frames,
+        mut chunks,
+        wall_before,
+        block_start,
+    } = session;
     let started = Instant::now();
     let wall = || wall_before + started.elapsed().as_secs_f64();
     let config = sim.config.clone();
+    let first_step = sim.step;
+    let max_steps = opts.max_steps.or(config.max_steps);
+    let max_wall = opts.max_wall.or(config.max_wall);
+    let mut watch = JamWatch::new(&config, block_start);
+    let block = |w: &Option<JamWatch>| w.and_then(|w| w.block_start());
     let frames_dir = dir.join(FRAMES_SUBDIR);
     let rheo_path = dir.join(RHEOLOGY_FILE);
     let mut rheo = std::io::BufWriter::new(
@@ -400,9 +581,27 @@ fn drive<S: Space>(
     let mut buffer: Vec<Frame> = Vec::with_capacity(chunk as usize);
     let pb = progress_bar(opts, &config, sim.strain);
     let mut last_viscosity = f64::NAN;
-    // The wall time the final checkpoint records, which the summary reports too.
-    let finished_wall;
-    loop {
+    // Writes the buffered frames as the next chunk (its first frame is the one after those
+    // already in chunks: a run ended by a guard leaves a short chunk) and syncs the rows.
+    let flush = |buffer: &mut Vec<Frame>,
+                 rheo: &mut std::io::BufWriter<fs::File>,
+                 frames: u64,
+                 chunks: &mut u64|
+     -> Result<(), SimError> {
+        if !buffer.is_empty() {
+            let first = frames as usize - buffer.len();
+            frames_io::write_chunk_at(&frames_dir, *chunks as usize, first, buffer)
+                .map_err(frames_err)?;
+            buffer.clear();
+            *chunks += 1;
+        }
+        rheo.flush().map_err(|e| SimError::io(&rheo_path, e))?;
+        rheo.get_ref()
+            .sync_data()
+            .map_err(|e| SimError::io(&rheo_path, e))
+    };
+    // How the loop ended, and the wall time its last checkpoint records (the summary's).
+    let (outcome, final_wall) = loop {
         sim.compute()?;
         let next = frames as f64 * every;
         let at_end = sim.strain >= end - 1e-12;
@@ -418,35 +617,42 @@ fn drive<S: Space>(
                 boundary = true;
             }
         }
-        if boundary || (at_end && !buffer.is_empty()) {
-            let first = (chunks * chunk) as usize;
-            frames_io::write_chunk_at(&frames_dir, chunks as usize, first, &buffer)
-                .map_err(frames_err)?;
-            buffer.clear();
-            chunks += 1;
-            rheo.flush().map_err(|e| SimError::io(&rheo_path, e))?;
-            rheo.get_ref()
-                .sync_data()
-                .map_err(|e| SimError::io(&rheo_path, e))?;
-            if at_end {
-                finished_wall = wall();
-                checkpoint(&sim, dir, hash, frames, chunks, true, finished_wall)?;
-                break;
-            }
+        if boundary || at_end {
+            flush(&mut buffer, &mut rheo, frames, &mut chunks)?;
         }
         if at_end {
-            rheo.flush().map_err(|e| SimError::io(&rheo_path, e))?;
-            finished_wall = wall();
-            checkpoint(&sim, dir, hash, frames, chunks, true, finished_wall)?;
-            break;
+            let w = wall();
+            checkpoint(
+                &sim,
+                dir,
+                hash,
+                frames,
+                chunks,
+                Progress::Finished,
+                w,
+                block(&watch),
+            )?;
+            break (RunOutcome::Finished, w);
         }
         let target = (frames as f64 * every).min(end);
         let dt = sim.choose_dt();
         sim.advance(dt, Some(target));
+        let jammed = watch
+            .as_mut()
+            .is_some_and(|w| w.observe(sim.step, sim.time, sim.strain));
         if boundary {
             // After the advance: the state is the start of the next step, and the solver's
             // guesses are this step's solutions, exactly as the uninterrupted run has them.
-            checkpoint(&sim, dir, hash, frames, chunks, false, wall())?;
+            checkpoint(
+                &sim,
+                dir,
+                hash,
+                frames,
+                chunks,
+                Progress::Running,
+                wall(),
+                block(&watch),
+            )?;
             sim.restart_solver();
         }
         if sim.step.is_multiple_of(50) {
@@ -462,16 +668,32 @@ fn drive<S: Space>(
                 rheo.flush().map_err(|e| SimError::io(&rheo_path, e))?;
                 done_with(&pb, opts);
                 let strain = sim.strain;
-                return summarize(&config, dir, false, sim.step, strain, wall());
+                return summarize(&config, dir, RunOutcome::Stopped, sim.step, strain, wall());
             }
         }
-    }
+        // A guard ends the session only short of the end strain (the next step would finish).
+        let short = sim.strain < end - 1e-12;
+        let guarded = short
+            && (max_steps.is_some_and(|m| sim.step - first_step >= m)
+                || max_wall.is_some_and(|m| started.elapsed().as_secs_f64() >= m));
+        if jammed || guarded {
+            flush(&mut buffer, &mut rheo, frames, &mut chunks)?;
+            let (progress, outcome) = if jammed {
+                (Progress::Jammed, RunOutcome::Jammed)
+            } else {
+                (Progress::Stopped, RunOutcome::Stopped)
+            };
+            let w = wall();
+            checkpoint(&sim, dir, hash, frames, chunks, progress, w, block(&watch))?;
+            break (outcome, w);
+        }
+    };
     drop(rheo);
     done_with(&pb, opts);
-    if config.format == crate::config::FrameFormat::Lfdem {
+    if outcome != RunOutcome::Stopped && config.format == crate::config::FrameFormat::Lfdem {
         write_lfdem(dir)?;
     }
-    summarize(&config, dir, true, sim.step, sim.strain, finished_wall)
+    summarize(&config, dir, outcome, sim.step, sim.strain, final_wall)
 }
 
 /// `format = "lfdem"`: the finished run's frames also as LF_DEM text files,
@@ -498,23 +720,18 @@ pub const LFDEM_SUBDIR: &str = "lfdem";
 fn summarize(
     config: &Config,
     dir: &Path,
-    finished: bool,
+    outcome: RunOutcome,
     steps: u64,
     strain: f64,
     wall_seconds: f64,
 ) -> Result<RunSummary, SimError> {
     let rows = read_rheology(&dir.join(RHEOLOGY_FILE))?;
-    let late: Vec<&RheologyRow> = {
-        let l: Vec<&RheologyRow> = rows
-            .iter()
-            .filter(|r| r.strain >= config.transient)
-            .collect();
-        if l.is_empty() {
-            rows.iter().collect()
-        } else {
-            l
-        }
-    };
+    // Only frames past the transient: with none there, the averages are NaN, not the
+    // transient's (frame 0 is the unsheared packing).
+    let late: Vec<&RheologyRow> = rows
+        .iter()
+        .filter(|r| r.strain >= config.transient)
+        .collect();
     let mean = |f: &dyn Fn(&RheologyRow) -> f64| {
         if late.is_empty() {
             f64::NAN
@@ -522,17 +739,25 @@ fn summarize(
             late.iter().map(|r| f(r)).sum::<f64>() / late.len() as f64
         }
     };
-    let mean_rate = mean(&|r| r.shear_rate);
-    let viscosity = match config.control() {
-        Control::Stress(s) => s / mean_rate,
-        Control::Rate(g) => mean(&|r| r.stress) / g,
+    let (mean_rate, viscosity) = if outcome == RunOutcome::Jammed {
+        // The flow stopped: its steady state has γ̇ = 0, whatever the frames before it had.
+        (0.0, f64::INFINITY)
+    } else {
+        let mean_rate = mean(&|r| r.shear_rate);
+        let viscosity = match config.control() {
+            Control::Stress(s) => s / mean_rate,
+            Control::Rate(g) => mean(&|r| r.stress) / g,
+        };
+        (mean_rate, viscosity)
     };
     Ok(RunSummary {
         dir: dir.to_path_buf(),
         dim: config.dim,
         particles: config.particles,
-        finished,
+        finished: outcome == RunOutcome::Finished,
+        outcome,
         frames: rows.len(),
+        averaged_frames: late.len(),
         steps,
         strain,
         wall_seconds,
@@ -551,4 +776,95 @@ fn summarize(
         friction_bound: config.friction_bound.as_str().to_string(),
         kn: config.kn_value(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The watch of a fresh run (its first block starts at step 0).
+    fn watch(stress: f64) -> JamWatch {
+        let config = Config {
+            stress: Some(stress),
+            jam_steps: 10,
+            jam_viscosity: 1e6,
+            ..Config::default()
+        };
+        JamWatch::new(&config, Some(BlockStart::ORIGIN)).expect("stress control watches")
+    }
+
+    /// Feeds `steps` steps of constant `dt` and strain increment `dg` after `from`; returns
+    /// the steps at which the watch said jammed.
+    fn feed(w: &mut JamWatch, from: (u64, f64, f64), steps: u64, dt: f64, dg: f64) -> Vec<u64> {
+        let (step, time, strain) = from;
+        (1..=steps)
+            .filter(|k| w.observe(step + k, time + *k as f64 * dt, strain + *k as f64 * dg))
+            .map(|k| step + k)
+            .collect()
+    }
+
+    #[test]
+    fn a_flowing_block_is_not_jammed_and_a_stalled_or_backward_one_is() {
+        // η = σ̃ Δt / Δγ: 10 · 1e-3 / 1e-5 = 1e3, flowing.
+        let mut w = watch(10.0);
+        assert!(feed(&mut w, (0, 0.0, 0.0), 40, 1e-3, 1e-5).is_empty());
+        // 10 · 1.0 / 1e-6 = 1e7 > 1e6: the first whole block of it is jammed.
+        let mut w = watch(10.0);
+        assert_eq!(feed(&mut w, (0, 0.0, 0.0), 20, 1.0, 1e-6), vec![10, 20]);
+        // Just below the bound (η = 5e5) is still flow.
+        let mut w = watch(10.0);
+        assert!(feed(&mut w, (0, 0.0, 0.0), 20, 1.0, 2e-5).is_empty());
+        // No progress, or backward creep, is jammed whatever the time.
+        for dg in [0.0, -1e-3] {
+            let mut w = watch(10.0);
+            assert_eq!(feed(&mut w, (0, 0.0, 0.0), 10, 1e-9, dg), vec![10]);
+        }
+    }
+
+    #[test]
+    fn only_whole_blocks_are_judged() {
+        // Started mid-block (a resume from a checkpoint without a block start): the partial
+        // block 15..20 is not judged, the next whole one is.
+        let config = Config {
+            stress: Some(10.0),
+            jam_steps: 10,
+            ..Config::default()
+        };
+        let mut w = JamWatch::new(&config, None).unwrap();
+        assert_eq!(feed(&mut w, (15, 0.0, 0.0), 15, 1.0, 0.0), vec![30]);
+        // A start that is not this block's (another block's) is not judged either.
+        let mut w = watch(10.0);
+        assert!(feed(&mut w, (10, 0.0, 0.0), 10, 1.0, 0.0).is_empty());
+        // A block start carried over (a checkpoint with one) is judged as if never stopped.
+        let start = BlockStart {
+            step: 10,
+            time: 0.0,
+            strain: 0.0,
+        };
+        let mut w = JamWatch::new(&config, Some(start)).unwrap();
+        assert_eq!(feed(&mut w, (15, 5.0, 0.0), 5, 1.0, 0.0), vec![20]);
+        assert_eq!(
+            w.block_start(),
+            Some(BlockStart {
+                step: 20,
+                time: 10.0,
+                strain: 0.0
+            })
+        );
+    }
+
+    #[test]
+    fn rate_control_and_jam_steps_zero_have_no_watch() {
+        let rate = Config {
+            rate: Some(1.0),
+            ..Config::default()
+        };
+        assert!(JamWatch::new(&rate, None).is_none());
+        let off = Config {
+            stress: Some(1.0),
+            jam_steps: 0,
+            ..Config::default()
+        };
+        assert!(JamWatch::new(&off, None).is_none());
+    }
 }
