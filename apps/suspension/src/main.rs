@@ -406,14 +406,18 @@ fn validate(
     } else {
         validate(&plan, out, &command, jobs, &record, true, &mut |r| {
             done += 1;
+            let eta = if r.measured.jammed {
+                format!("inf (jammed at strain {:.4})", r.measured.strain)
+            } else {
+                format!("{:.3}", r.measured.viscosity)
+            };
             println!(
-                "[{done}/{total}] {}D N={} phi={} stress={}: eta_r = {:.3}, frictional {:.1}%, \
+                "[{done}/{total}] {}D N={} phi={} stress={}: eta_r = {eta}, frictional {:.1}%, \
              {:.0} s",
                 r.point.dim,
                 r.point.particles,
                 r.point.phi,
                 r.point.stress,
-                r.measured.viscosity,
                 100.0 * r.measured.frictional_fraction,
                 r.measured.wall_seconds
             );

@@ -18,7 +18,9 @@
 use crate::config::{Config, Fidelity};
 use crate::error::SimError;
 use crate::output::write_atomic;
-use crate::run::{resume_with, run_status, run_with, RunOptions, RunStatus, RunSummary};
+use crate::run::{
+    resume_with, run_status, run_with, RunOptions, RunOutcome, RunStatus, RunSummary,
+};
 use indicatif::MultiProgress;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -171,6 +173,9 @@ pub struct Measured {
     pub strain: f64,
     /// Wall time of the step loop over all sessions.
     pub wall_seconds: f64,
+    /// The run jammed at `strain` (η_r infinite, ⟨γ̇⟩ 0): a result, not a failure, but no
+    /// point of a flow curve.
+    pub jammed: bool,
 }
 
 impl From<&RunSummary> for Measured {
@@ -185,6 +190,7 @@ impl From<&RunSummary> for Measured {
             steps: m.steps,
             strain: m.strain,
             wall_seconds: m.wall_seconds,
+            jammed: m.outcome == RunOutcome::Jammed,
         }
     }
 }
@@ -236,10 +242,11 @@ pub fn run_point(
 
 /// Reads a validation record, the `validate.csv` of an earlier run of `plan` (the grid's
 /// copy in the repository carries a grid across machines whose run folders are gone).
-/// Every row must be a point of the plan, once, run to the plan's strain; anything else is
-/// an error naming the line, since a row of another plan or model would mix into the
-/// verdicts unseen. The record cannot tell which model wrote it: start a grid over, without
-/// its record, when the model changes.
+/// Every row must be a point of the plan, once, run to the plan's strain or jammed before it
+/// (`outcome` `jammed`, viscosity `inf`); anything else is an error naming the line, since a
+/// row of another plan or model would mix into the verdicts unseen. Records written before
+/// the `outcome` column existed read as all finished. The record cannot tell which model
+/// wrote it: start a grid over, without its record, when the model changes.
 pub fn read_record(plan: &Plan, path: &Path) -> Result<Vec<PointResult>, SimError> {
     let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
     let bad = |line: usize, message: String| SimError::Record {
@@ -249,13 +256,13 @@ pub fn read_record(plan: &Plan, path: &Path) -> Result<Vec<PointResult>, SimErro
     };
     let mut lines = text.lines();
     let header = lines.next().unwrap_or("");
-    if header != CSV_HEADER.trim_end() {
+    let current = CSV_HEADER.trim_end();
+    // The header before the outcome column: every row of such a record ran to its end.
+    let before_outcome = current.trim_end_matches(",outcome");
+    if header != current && header != before_outcome {
         return Err(bad(
             1,
-            format!(
-                "the header is not that of validate.csv (expected `{}`)",
-                CSV_HEADER.trim_end()
-            ),
+            format!("the header is not that of validate.csv (expected `{current}`)"),
         ));
     }
     let names: Vec<&str> = header.split(',').collect();
@@ -323,6 +330,16 @@ pub fn read_record(plan: &Plan, path: &Path) -> Result<Vec<PointResult>, SimErro
         if out.iter().any(|r| r.point == point) {
             return Err(bad(line, "the point is listed twice".into()));
         }
+        let jammed = match fields.get(14).map(|f| f.trim()) {
+            None | Some("finished") => false,
+            Some("jammed") => true,
+            Some(other) => {
+                return Err(bad(
+                    line,
+                    format!("column `outcome`: `{other}` is neither `finished` nor `jammed`"),
+                ))
+            }
+        };
         let measured = Measured {
             viscosity: measure(4)?,
             shear_rate: measure(5)?,
@@ -333,8 +350,28 @@ pub fn read_record(plan: &Plan, path: &Path) -> Result<Vec<PointResult>, SimErro
             steps: int(10)?,
             strain: num(11)?,
             wall_seconds: num(12)?,
+            jammed,
         };
-        if (measured.strain - plan.strain).abs() > 1e-9 * plan.strain {
+        if jammed {
+            if measured.viscosity != f64::INFINITY {
+                return Err(bad(
+                    line,
+                    format!(
+                        "a jammed point with viscosity `{}`: a jammed point's is `inf`",
+                        fields[4]
+                    ),
+                ));
+            }
+            if measured.strain > plan.strain * (1.0 + 1e-9) {
+                return Err(bad(
+                    line,
+                    format!(
+                        "jammed at strain {}, beyond the plan's {}: not a point of this plan",
+                        measured.strain, plan.strain
+                    ),
+                ));
+            }
+        } else if (measured.strain - plan.strain).abs() > 1e-9 * plan.strain {
             return Err(bad(
                 line,
                 format!(
@@ -424,11 +461,24 @@ pub fn checks(plan: &Plan, results: &[PointResult]) -> Vec<Check> {
         let mut stresses: Vec<f64> = here.iter().map(|r| r.point.stress).collect();
         stresses.sort_by(f64::total_cmp);
         stresses.dedup();
+        // A jammed point has no steady flow: it is no point of a fit or a flow curve (which
+        // then is not whole, so decides nothing), and is reported as such.
         let at = |phi: f64, s: f64| {
             here.iter()
-                .find(|r| r.point.phi == phi && r.point.stress == s)
+                .find(|r| r.point.phi == phi && r.point.stress == s && !r.measured.jammed)
                 .map(|r| &r.measured)
         };
+        for r in here.iter().filter(|r| r.measured.jammed) {
+            out.push(Check {
+                name: format!("{dim}D φ = {}, σ̃ = {}: flow", r.point.phi, r.point.stress),
+                measured: format!(
+                    "jammed at strain {:.4} (left out of the fits and flow curves)",
+                    r.measured.strain
+                ),
+                target: format!("flows to strain {}", plan.strain),
+                pass: None,
+            });
+        }
         let (lo, hi) = (stresses[0], stresses[stresses.len() - 1]);
         let planned: Vec<&Point> = plan.points.iter().filter(|p| p.dim == dim).collect();
         let planned_at = |phi: f64| planned.iter().filter(|p| p.phi == phi).count();
@@ -550,7 +600,8 @@ pub fn checks(plan: &Plan, results: &[PointResult]) -> Vec<Check> {
 }
 
 const CSV_HEADER: &str = "dim,particles,phi,stress,viscosity,shear_rate,frictional_fraction,\
-contacts_per_particle,mean_overlap,max_overlap,steps,strain,wall_seconds,seconds_per_strain\n";
+contacts_per_particle,mean_overlap,max_overlap,steps,strain,wall_seconds,seconds_per_strain,\
+outcome\n";
 
 fn csv(results: &[PointResult]) -> String {
     let mut s = String::from(CSV_HEADER);
@@ -558,7 +609,7 @@ fn csv(results: &[PointResult]) -> String {
         let m = &r.measured;
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.3},{}",
             r.point.dim,
             r.point.particles,
             r.point.phi,
@@ -572,7 +623,8 @@ fn csv(results: &[PointResult]) -> String {
             m.steps,
             m.strain,
             m.wall_seconds,
-            m.wall_seconds / m.strain.max(1e-300)
+            m.wall_seconds / m.strain.max(1e-300),
+            if m.jammed { "jammed" } else { "finished" }
         );
     }
     s
@@ -619,14 +671,19 @@ fn markdown(plan: &Plan, results: &[PointResult], checks: &[Check], command: &st
     );
     for r in results {
         let m = &r.measured;
+        let viscosity = if m.jammed {
+            format!("jammed at strain {:.3}", m.strain)
+        } else {
+            format!("{:.2}", m.viscosity)
+        };
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {:.2} | {:.3e} | {:.3} | {:.2} | {:.2e} | {} | {:.0} |",
+            "| {} | {} | {} | {} | {} | {:.3e} | {:.3} | {:.2} | {:.2e} | {} | {:.0} |",
             r.point.dim,
             r.point.particles,
             r.point.phi,
             r.point.stress,
-            m.viscosity,
+            viscosity,
             m.shear_rate,
             m.frictional_fraction,
             m.contacts_per_particle,
@@ -944,7 +1001,10 @@ pub fn report_finished(
     for p in &plan.points {
         if let Some(r) = record.iter().find(|r| r.point == *p) {
             results.push(r.clone());
-        } else if run_status(&point_dir(out, p))? == RunStatus::Finished {
+        } else if matches!(
+            run_status(&point_dir(out, p))?,
+            RunStatus::Finished | RunStatus::Jammed { .. }
+        ) {
             results.push(run_point(plan, out, p, &RunOptions::default())?);
         }
     }

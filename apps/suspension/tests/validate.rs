@@ -330,3 +330,81 @@ contacts_per_particle,mean_overlap,max_overlap,steps,strain,wall_seconds,seconds
     assert_eq!(jammed[0].measured.shear_rate, 0.0);
     fs::remove_dir_all(&base).unwrap();
 }
+
+#[test]
+fn a_point_that_jams_is_reported_as_jammed_and_carried_in_the_record() {
+    let base = std::env::temp_dir().join(format!("suspension-jamgrid-{}", std::process::id()));
+    let _ = fs::remove_dir_all(&base);
+    // φ_A 0.82 at σ̃ = 50 (above frictional jamming) jams within a few hundredths of strain;
+    // 0.7 at σ̃ = 1 flows.
+    let point = |phi: f64, stress: f64| Point {
+        dim: 2,
+        particles: 40,
+        phi,
+        stress,
+    };
+    let (jam, flow) = (point(0.82, 50.0), point(0.7, 1.0));
+    let plan = Plan {
+        points: vec![jam, flow],
+        strain: 0.2,
+        transient: 0.0,
+        ..tiny_plan()
+    };
+    let out = base.join("grid");
+    let (results, checks) = validate(&plan, &out, "test", 1, &[], false, &mut |_| {}).unwrap();
+    let m = &results[0].measured;
+    assert!(m.jammed, "{m:?}");
+    assert_eq!((m.viscosity, m.shear_rate), (f64::INFINITY, 0.0));
+    assert!(m.strain > 0.0 && m.strain < plan.strain, "{}", m.strain);
+    assert!(!results[1].measured.jammed && results[1].measured.viscosity.is_finite());
+    assert!(matches!(
+        run_status(&point_dir(&out, &jam)).unwrap(),
+        RunStatus::Jammed { .. }
+    ));
+    let flagged = checks
+        .iter()
+        .find(|c| c.name.contains("φ = 0.82, σ̃ = 50"))
+        .expect("the jammed point is a check of its own");
+    assert!(
+        flagged.measured.starts_with("jammed at strain"),
+        "{flagged:?}"
+    );
+    let csv = fs::read_to_string(out.join("validate.csv")).unwrap();
+    let line = csv.lines().find(|l| l.contains(",0.82,")).unwrap();
+    assert!(
+        line.contains(",inf,0,") && line.ends_with(",jammed"),
+        "{line}"
+    );
+    let md = fs::read_to_string(out.join("validate.md")).unwrap();
+    assert!(md.contains("| jammed at strain"), "{md}");
+    // A rerun re-reads the jammed point, steps nothing; the report lists it too.
+    let (again, _) = validate(&plan, &out, "test", 1, &[], false, &mut |_| {}).unwrap();
+    assert_eq!(again[0].measured, *m);
+    let (reported, _) = report_finished(&plan, &out, "test", &[]).unwrap();
+    assert_eq!(reported.len(), 2);
+    // Its record carries the jammed point as it is.
+    let record = read_record(&plan, &out.join("validate.csv")).unwrap();
+    let kept = record.iter().find(|r| r.point == jam).unwrap();
+    assert!(kept.measured.jammed && kept.measured.strain == m.strain);
+    // A jammed row must say inf and lie within the plan's strain; outcomes are named.
+    for (from, to, says) in [
+        (",inf,0,", ",12,0,", "jammed point with viscosity `12`"),
+        (",jammed", ",stuck", "`stuck` is neither"),
+    ] {
+        let bad = csv.replace(line, &line.replace(from, to));
+        let path = base.join("bad.csv");
+        fs::write(&path, bad).unwrap();
+        let e = read_record(&plan, &path).unwrap_err().to_string();
+        assert!(e.contains(says), "{e}");
+    }
+    let shorter = Plan {
+        strain: m.strain / 2.0,
+        ..plan.clone()
+    };
+    let path = base.join("jammed-only.csv");
+    fs::write(&path, format!("{}\n{line}\n", csv.lines().next().unwrap())).unwrap();
+    assert_eq!(read_record(&plan, &path).unwrap().len(), 1);
+    let e = read_record(&shorter, &path).unwrap_err().to_string();
+    assert!(e.contains("beyond the plan's"), "{e}");
+    fs::remove_dir_all(&base).unwrap();
+}
