@@ -419,6 +419,7 @@ fn sweep_status(dir: &Path) -> Result<std::collections::BTreeMap<&'static str, u
             (Some(study::slurm::TaskState::Queued { .. }), _) => "pending",
             (Some(study::slurm::TaskState::Running { .. }), _) => "running",
             (None, PointStatus::Done) => "done",
+            (None, PointStatus::Jammed(_)) => "jammed",
             (None, PointStatus::Failed(_)) => "failed",
             (None, PointStatus::Pending) => "pending",
             (None, _) => "started",
@@ -437,6 +438,7 @@ fn sweep_status(dir: &Path) -> Result<std::collections::BTreeMap<&'static str, u
                     "started (strain {:.2})",
                     study::simulator::current_strain(&sweep.point_dir(p).join("sim"))
                 ),
+                PointStatus::Jammed(m) => format!("{m} (eta_r infinite; no network)"),
                 other => format!("{other:?}").to_lowercase(),
             },
         };

@@ -269,7 +269,8 @@ fn measure<S: Space>(
 
 /// Shears to strain `end` with one `compute` per step, as the simulator's run loop does;
 /// `frame` sees the computed state at every multiple of `every` past the start and at the
-/// end when `every` is finite.
+/// end when `every` is finite. A state that shear-jams (the simulator's jamming test) is an
+/// error: under stress control it would never reach `end`.
 fn shear<S: Space>(
     sim: &mut Simulation<S>,
     end: f64,
@@ -277,6 +278,7 @@ fn shear<S: Space>(
     frame: &mut dyn FnMut(&Simulation<S>) -> Result<(), String>,
 ) -> Result<(), String> {
     let unstable = |e: suspension::SimError| e.to_string();
+    let mut watch = suspension::JamWatch::new(&sim.config, None);
     let mut next = sim.strain + every;
     while sim.strain < end - 1e-12 {
         sim.compute().map_err(unstable)?;
@@ -286,6 +288,14 @@ fn shear<S: Space>(
         }
         let dt = sim.choose_dt();
         sim.advance(dt, Some(next.min(end)));
+        if let Some(w) = watch.as_mut() {
+            if w.observe(sim.step, sim.time, sim.strain) {
+                return Err(format!(
+                    "jammed at strain {:.4} (η_r infinite): the window cannot reach strain {end}",
+                    sim.strain
+                ));
+            }
+        }
     }
     if every.is_finite() {
         sim.compute().map_err(unstable)?;

@@ -134,6 +134,13 @@ pub fn collect(dir: &Path) -> Result<(Vec<PointData>, Vec<String>), ReportError>
             let pd = sweep.point_dir(p);
             match sweep.status(p) {
                 PointStatus::Done => {}
+                PointStatus::Jammed(m) => {
+                    notes.push(format!(
+                        "point {} {m} (η_r infinite): no steady state, left out of the figures",
+                        pd.display()
+                    ));
+                    continue;
+                }
                 other => {
                     notes.push(format!(
                         "point {} not complete ({other:?}): left out",

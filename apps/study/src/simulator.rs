@@ -1,7 +1,7 @@
 //! The real simulator behind the sweep's [`Simulator`] interface: `suspension::run` /
 //! `suspension::resume` on a per-point run folder.
 
-use crate::sweep::{Simulator, StatePoint, SweepSettings};
+use crate::sweep::{SimOutcome, Simulator, StatePoint, SweepSettings};
 use std::path::Path;
 
 /// The simulator the command line uses.
@@ -58,6 +58,13 @@ pub fn suspension_config(
         ..suspension::Config::default()
     };
     config.validate().map_err(|e| e.to_string())?;
+    if settings.transient > settings.strain {
+        // Refused before any point runs: each would simulate, then have no frame to average.
+        return Err(format!(
+            "transient {} is beyond the strain {}: no frame would be averaged",
+            settings.transient, settings.strain
+        ));
+    }
     Ok(config)
 }
 
@@ -84,7 +91,7 @@ impl Simulator for SuspensionSimulator {
         settings: &SweepSettings,
         run_dir: &Path,
         progress: &(dyn Fn(f64) + Sync),
-    ) -> Result<(), String> {
+    ) -> Result<SimOutcome, String> {
         let config = suspension_config(point, settings)?;
         let done = std::sync::atomic::AtomicBool::new(false);
         std::thread::scope(|s| {
@@ -101,13 +108,16 @@ impl Simulator for SuspensionSimulator {
             };
             done.store(true, std::sync::atomic::Ordering::Relaxed);
             let summary = r.map_err(|e| e.to_string())?;
-            if !summary.finished {
-                return Err(format!(
+            match summary.outcome {
+                suspension::RunOutcome::Finished => Ok(SimOutcome::Finished),
+                suspension::RunOutcome::Jammed => Ok(SimOutcome::Jammed {
+                    strain: summary.strain,
+                }),
+                suspension::RunOutcome::Stopped => Err(format!(
                     "the run stopped at strain {} before its end",
                     summary.strain
-                ));
+                )),
             }
-            Ok(())
         })
     }
 }

@@ -533,7 +533,7 @@ pub fn plan(sweep: &Sweep, live: &[String]) -> Plan {
         done: 0,
     };
     for p in &sweep.manifest.points {
-        if sweep.status(p) == PointStatus::Done {
+        if sweep.status(p).is_complete() {
             plan.done += 1;
             continue;
         }
@@ -798,7 +798,8 @@ pub fn sweep_on_slurm(
     for &k in &submission.points {
         let p = &sweep.manifest.points[k];
         match sweep.status(p) {
-            PointStatus::Done => {}
+            // A jammed point is a result: its task is done.
+            PointStatus::Done | PointStatus::Jammed(_) => {}
             PointStatus::Failed(m) => lines.push(format!(
                 "  point {k} ({}): {} (log: {})",
                 p.dir_name(),
@@ -915,14 +916,17 @@ mod tests {
     #[test]
     fn plan_skips_done_and_live_points_but_not_stale_ones() {
         let dir = tempfile::tempdir().unwrap();
-        let states = crate::sweep::grid(&[2], &[0.7], &[1.0, 2.0, 3.0, 4.0], &[16]);
+        let states = crate::sweep::grid(&[2], &[0.7], &[1.0, 2.0, 3.0, 4.0, 5.0], &[16]);
         let sweep = Sweep::create_or_extend(dir.path(), "t", settings(), &states).unwrap();
         let pd = |k: usize| sweep.point_dir(&sweep.manifest.points[k]);
-        for k in 0..4 {
+        for k in 0..5 {
             std::fs::create_dir_all(pd(k)).unwrap();
         }
-        // 0 done, 1 failed, 2 queued in a live job, 3 running in a forgotten (stale) job.
+        // 0 done, 1 failed, 2 queued in a live job, 3 running in a forgotten (stale) job, 4
+        // done as jammed (a result: not submitted again).
         std::fs::write(pd(0).join(DONE), "").unwrap();
+        std::fs::write(pd(4).join(crate::sweep::JAMMED), "jammed at strain 0.04\n").unwrap();
+        std::fs::write(pd(4).join(DONE), "").unwrap();
         std::fs::write(pd(1).join(FAILED), "boom").unwrap();
         let sub = dir.path().join(SLURM_DIR).join("submit-001");
         std::fs::create_dir_all(&sub).unwrap();
@@ -934,7 +938,7 @@ mod tests {
         )
         .unwrap();
         let p = plan(&sweep, &["41_1".to_string()]);
-        assert_eq!(p.done, 1);
+        assert_eq!(p.done, 2);
         assert_eq!(p.points, vec![1, 3]);
         assert_eq!(p.in_flight, vec![(2, "41_1".to_string())]);
         // Nothing live: everything not done goes.

@@ -7,13 +7,17 @@
 //! DIR/summary.csv               one row per finished point and convention (written at the end)
 //! DIR/points/<name>/point.json  the state point
 //! DIR/points/<name>/sim/        the simulator's run folder (frames, rheology.csv, run.toml)
-//! DIR/points/<name>/sim.done    marker: the simulation finished
-//! DIR/points/<name>/network/    `study network` outputs for the point
-//! DIR/points/<name>/done        marker: the point is complete (simulation + network)
+//! DIR/points/<name>/sim.done    marker: the simulation ended (finished or jammed)
+//! DIR/points/<name>/jammed      marker: the run shear-jammed (the strain where it did)
+//! DIR/points/<name>/network/    `study network` outputs for the point (not for a jammed one)
+//! DIR/points/<name>/done        marker: the point is complete (simulation + network, or
+//!                               simulation found jammed)
 //! DIR/points/<name>/failed      marker with the error message of the last failed attempt
 //! ```
 //! A point with `done` is never redone; one with `sim.done` only reruns the network; one with a
-//! partial `sim/` is resumed by the simulator.
+//! partial `sim/` is resumed by the simulator. A jammed point is a result (η_r infinite: the
+//! flow stopped under the imposed stress), not a failure: it has no steady state to analyse,
+//! so it gets no network and `summary.csv` gives it one row, `outcome` `jammed`.
 
 use crate::network::{analyse_and_write, files, read_averages, NetworkOptions};
 use crate::source::load_run;
@@ -32,6 +36,8 @@ pub const SIM_DONE: &str = "sim.done";
 pub const DONE: &str = "done";
 /// Marker of a failed attempt (contains the message).
 pub const FAILED: &str = "failed";
+/// Marker of a jammed simulation (contains the strain where it jammed).
+pub const JAMMED: &str = "jammed";
 
 /// One state point of a sweep.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -172,19 +178,32 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> SweepError + '_ {
     }
 }
 
+/// How a simulation that did not fail ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SimOutcome {
+    /// It reached the sweep's strain.
+    Finished,
+    /// It shear-jammed at `strain`, short of the sweep's strain: over, with η_r infinite.
+    Jammed {
+        /// Strain where the flow stopped.
+        strain: f64,
+    },
+}
+
 /// What runs one simulation. The real one drives the `suspension` crate; tests use a stand-in.
 pub trait Simulator: Sync {
     /// A one-line description (model, fidelity) written into reports.
     fn describe(&self, settings: &SweepSettings) -> String;
-    /// Run the point into `run_dir`, or resume it when `run_dir` holds a partial run.
-    /// `progress` receives the current strain from time to time.
+    /// Run the point into `run_dir`, or resume it when `run_dir` holds a partial run (a jammed
+    /// one is not continued: it says jammed again). `progress` receives the current strain
+    /// from time to time.
     fn run(
         &self,
         point: &StatePoint,
         settings: &SweepSettings,
         run_dir: &Path,
         progress: &(dyn Fn(f64) + Sync),
-    ) -> Result<(), String>;
+    ) -> Result<SimOutcome, String>;
 }
 
 /// A sweep folder.
@@ -298,7 +317,10 @@ impl Sweep {
     pub fn status(&self, point: &StatePoint) -> PointStatus {
         let d = self.point_dir(point);
         if d.join(DONE).is_file() {
-            PointStatus::Done
+            match std::fs::read_to_string(d.join(JAMMED)) {
+                Ok(m) => PointStatus::Jammed(m.trim().to_string()),
+                Err(_) => PointStatus::Done,
+            }
         } else if d.join(FAILED).is_file() {
             PointStatus::Failed(std::fs::read_to_string(d.join(FAILED)).unwrap_or_default())
         } else if d.join(SIM_DONE).is_file() {
@@ -351,6 +373,10 @@ impl Sweep {
         )
         .map_err(io(&pj))?;
         let _ = std::fs::remove_file(dir.join(FAILED));
+        if !dir.join(SIM_DONE).is_file() {
+            // A marker from an attempt that did not get as far as `sim.done`.
+            let _ = std::fs::remove_file(dir.join(JAMMED));
+        }
         let result = self.run_point_inner(point, &dir, sim, progress);
         if let Err(e) = &result {
             let _ = std::fs::write(dir.join(FAILED), e.to_string());
@@ -375,14 +401,27 @@ impl Sweep {
                 PointOutcome::Ran
             };
             std::fs::create_dir_all(&run_dir).map_err(io(&run_dir))?;
-            sim.run(point, &self.manifest.settings, &run_dir, progress)
+            let ended = sim
+                .run(point, &self.manifest.settings, &run_dir, progress)
                 .map_err(|message| SweepError::Simulation {
                     index: point.index,
                     name: name.clone(),
                     message,
                 })?;
+            if let SimOutcome::Jammed { strain } = ended {
+                // Before `sim.done`, so that a point with `sim.done` always says which it was.
+                let m = dir.join(JAMMED);
+                std::fs::write(&m, format!("jammed at strain {strain}\n")).map_err(io(&m))?;
+            }
             let m = dir.join(SIM_DONE);
             std::fs::write(&m, sim.describe(&self.manifest.settings)).map_err(io(&m))?;
+        }
+        if let Ok(jammed) = std::fs::read_to_string(dir.join(JAMMED)) {
+            // No steady state past the transient to analyse: the outcome is the result.
+            let m = dir.join(DONE);
+            std::fs::write(&m, format!("{}: recorded, no network\n", jammed.trim()))
+                .map_err(io(&m))?;
+            return Ok(PointOutcome::Jammed);
         }
         let net_err = |message: String| SweepError::Network {
             index: point.index,
@@ -413,12 +452,12 @@ impl Sweep {
         );
         let already = points
             .iter()
-            .filter(|p| self.status(p) == PointStatus::Done)
+            .filter(|p| self.status(p).is_complete())
             .count();
         overall.set_position(already as u64);
         let todo: Vec<usize> = points
             .iter()
-            .filter(|p| self.status(p) != PointStatus::Done)
+            .filter(|p| !self.status(p).is_complete())
             .map(|p| p.index)
             .collect();
         let next = AtomicUsize::new(0);
@@ -473,17 +512,35 @@ impl Sweep {
         })
     }
 
-    /// `summary.csv`: one row per complete point and convention with the averages.
+    /// `summary.csv`: one row per complete point and convention with the averages, `outcome`
+    /// `finished`; a jammed point has one row, with no convention and no averages (nothing
+    /// was measured past the transient), ⟨γ̇⟩ 0, η_r `inf` and `outcome` `jammed`.
     pub fn write_summary(&self) -> Result<PathBuf, SweepError> {
         let mut s = String::from(
             "index,dim,phi,particles,stress,boundary,frames,tau0_mean,tau0_std,tau1_mean,tau1_std,\
              tau0_per_n_mean,tau0_per_n_std,tau1_per_n_mean,tau1_per_n_std,edges_mean,loops_mean,\
-             winding_fraction_mean,winding_fraction_std,span_rank1_mean,span_rank1_fraction,shear_rate_mean,eta_r\n",
+             winding_fraction_mean,winding_fraction_std,span_rank1_mean,span_rank1_fraction,shear_rate_mean,eta_r,\
+             outcome\n",
         );
         let f = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x}"));
         for p in &self.manifest.points {
-            if self.status(p) != PointStatus::Done {
-                continue;
+            match self.status(p) {
+                PointStatus::Done => {}
+                PointStatus::Jammed(_) => {
+                    let _ = writeln!(
+                        s,
+                        // No boundary, 0 frames averaged, 14 empty statistics.
+                        "{},{},{},{},{},,0{}0,inf,jammed",
+                        p.index,
+                        p.dim,
+                        p.phi,
+                        p.particles,
+                        p.stress,
+                        ",".repeat(15)
+                    );
+                    continue;
+                }
+                _ => continue,
             }
             let Ok(avg) =
                 read_averages(&self.point_dir(p).join("network").join(files::AVERAGES_JSON))
@@ -494,7 +551,7 @@ impl Sweep {
                 let g = |k: &str| c.stats.get(k).copied().unwrap_or_default();
                 let _ = writeln!(
                     s,
-                    "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                    "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},finished",
                     p.index,
                     p.dim,
                     p.phi,
@@ -538,8 +595,17 @@ pub enum PointStatus {
     Simulated,
     /// Complete.
     Done,
+    /// Complete: the simulation jammed (the marker's text, e.g. `jammed at strain 0.04`).
+    Jammed(String),
     /// Last attempt failed, with its message.
     Failed(String),
+}
+
+impl PointStatus {
+    /// Whether nothing is left to do for the point (done, or done as jammed).
+    pub fn is_complete(&self) -> bool {
+        matches!(self, PointStatus::Done | PointStatus::Jammed(_))
+    }
 }
 
 /// What `run_point` did.
@@ -553,6 +619,8 @@ pub enum PointOutcome {
     Resumed,
     /// Only the network step was (re)done.
     NetworkOnly,
+    /// Simulated (from scratch or resumed) and found jammed: recorded, no network.
+    Jammed,
 }
 
 /// What `run_all` did.

@@ -4,7 +4,7 @@
 //! simulator; nothing it produces is a measurement, and reports made from it say so.
 
 use crate::source::{write_jsonl, FRAMES_JSONL};
-use crate::sweep::{Simulator, StatePoint, SweepSettings};
+use crate::sweep::{SimOutcome, Simulator, StatePoint, SweepSettings};
 use graph_persistence::PeriodicBox;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -12,11 +12,14 @@ use std::path::Path;
 use suspension::frame::{Frame, Interaction, InteractionKind};
 
 /// The stand-in. `fail_first` makes the first attempt of each point stop half-way with an
-/// error (leaving a partial folder), to exercise resumption.
+/// error (leaving a partial folder), to exercise resumption; `jam_above` makes the points at
+/// higher stresses end jammed half-way, to exercise how jammed points are recorded.
 #[derive(Clone, Debug, Default)]
 pub struct SyntheticSimulator {
     /// Fail the first attempt of every point after writing a partial marker.
     pub fail_first: bool,
+    /// Points with a stress above this jam at half the strain (their frames end there).
+    pub jam_above: Option<f64>,
 }
 
 impl Simulator for SyntheticSimulator {
@@ -33,13 +36,20 @@ impl Simulator for SyntheticSimulator {
         settings: &SweepSettings,
         run_dir: &Path,
         progress: &(dyn Fn(f64) + Sync),
-    ) -> Result<(), String> {
+    ) -> Result<SimOutcome, String> {
         let partial = run_dir.join("partial");
         if self.fail_first && !partial.exists() {
             std::fs::write(&partial, "killed half-way").map_err(|e| e.to_string())?;
             return Err("stand-in: simulated kill half-way".into());
         }
-        let frames = synthetic_frames(point, settings);
+        let mut frames = synthetic_frames(point, settings);
+        let jam = self
+            .jam_above
+            .is_some_and(|s| point.stress > s)
+            .then_some(0.5 * settings.strain);
+        if let Some(strain) = jam {
+            frames.retain(|f| f.strain <= strain);
+        }
         for f in &frames {
             progress(f.strain);
         }
@@ -56,7 +66,10 @@ impl Simulator for SyntheticSimulator {
         }
         std::fs::write(run_dir.join("rheology.csv"), rheo).map_err(|e| e.to_string())?;
         let _ = std::fs::remove_file(partial);
-        Ok(())
+        Ok(match jam {
+            Some(strain) => SimOutcome::Jammed { strain },
+            None => SimOutcome::Finished,
+        })
     }
 }
 

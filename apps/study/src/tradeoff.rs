@@ -163,6 +163,12 @@ fn run_variant(scene: &Scene, stress: f64, v: &Variant, dir: &Path) -> Result<Me
         _ => suspension::resume(&sim, false),
     }
     .map_err(|e| e.to_string())?;
+    if summary.outcome == suspension::RunOutcome::Jammed {
+        return Err(format!(
+            "jammed at strain {} (η_r infinite): no steady state to compare",
+            summary.strain
+        ));
+    }
     if !summary.finished {
         return Err(format!(
             "stopped at strain {} before the end",

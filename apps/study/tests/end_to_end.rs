@@ -80,3 +80,76 @@ fn a_tiny_real_sweep_produces_every_file_and_resumes_a_killed_run() {
         "the report names the fidelity"
     );
 }
+
+#[test]
+fn a_real_point_that_jams_is_done_as_jammed_and_run_point_exits_zero() {
+    // 2D φ_A = 0.82 (above frictional jamming) at σ̃ = 50 jams within a few hundredths of
+    // strain under the real simulator; `run-point` (a Slurm task's command) records it.
+    let dir = tempfile::tempdir().unwrap();
+    let settings = SweepSettings {
+        strain: 0.3,
+        frame_every: 0.01,
+        fidelity: "drag".into(),
+        transient: 0.0,
+        triangles: false,
+        seed: 1,
+    };
+    let sweep = Sweep::create_or_extend(
+        dir.path(),
+        "test",
+        settings,
+        &grid(&[2], &[0.82], &[50.0], &[40]),
+    )
+    .unwrap();
+    let r = std::process::Command::new(env!("CARGO_BIN_EXE_study"))
+        .arg("run-point")
+        .arg(dir.path())
+        .arg("0")
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let p = &sweep.manifest.points[0];
+    match sweep.status(p) {
+        PointStatus::Jammed(m) => assert!(m.starts_with("jammed at strain 0.0"), "{m}"),
+        other => panic!("expected jammed, got {other:?}"),
+    }
+    assert!(suspension::is_over(&sweep.point_dir(p).join("sim")));
+    // Run again: already done, nothing is simulated.
+    assert_eq!(
+        sweep.run_point(0, &SuspensionSimulator, &|_| {}).unwrap(),
+        PointOutcome::AlreadyDone
+    );
+    sweep.write_summary().unwrap();
+    let summary = std::fs::read_to_string(dir.path().join("summary.csv")).unwrap();
+    assert!(
+        summary.lines().nth(1).unwrap().ends_with(",inf,jammed"),
+        "{summary}"
+    );
+}
+
+#[test]
+fn a_sweep_whose_transient_is_beyond_its_strain_is_refused_up_front() {
+    let settings = SweepSettings {
+        strain: 0.1,
+        frame_every: 0.05,
+        fidelity: "drag".into(),
+        transient: 1.0,
+        triangles: false,
+        seed: 1,
+    };
+    let point = study::sweep::StatePoint {
+        index: 0,
+        dim: 2,
+        phi: 0.7,
+        stress: 1.0,
+        particles: 40,
+        seed: 1,
+    };
+    let e = suspension_config(&point, &settings).unwrap_err();
+    assert!(e.contains("transient 1 is beyond the strain 0.1"), "{e}");
+    let ok = SweepSettings {
+        transient: 0.1,
+        ..settings
+    };
+    assert!(suspension_config(&point, &ok).is_ok());
+}

@@ -24,7 +24,10 @@ fn a_tiny_sweep_resumes_and_writes_every_file() {
     assert_eq!(sweep.manifest.points.len(), 2);
 
     // First attempt: every point is "killed" half-way.
-    let flaky = SyntheticSimulator { fail_first: true };
+    let flaky = SyntheticSimulator {
+        fail_first: true,
+        ..Default::default()
+    };
     match sweep.run_all(&flaky, 2) {
         Err(SweepError::Failures {
             failed: 2,
@@ -111,4 +114,58 @@ fn extending_a_sweep_keeps_indices_and_refuses_other_settings() {
         b.run_point(9, &SyntheticSimulator::default(), &|_| {}),
         Err(SweepError::NoSuchPoint { index: 9, count: 2 })
     ));
+}
+
+#[test]
+fn a_jammed_point_is_recorded_as_a_result_without_a_network() {
+    let dir = tempfile::tempdir().unwrap();
+    let states = grid(&[2], &[0.78], &[1.0, 10.0], &[16]);
+    let sweep = Sweep::create_or_extend(dir.path(), "test", settings(), &states).unwrap();
+    let sim = SyntheticSimulator {
+        jam_above: Some(5.0),
+        ..Default::default()
+    };
+    let report = sweep.run_all(&sim, 2).unwrap();
+    assert_eq!(
+        report.outcomes,
+        vec![(0, PointOutcome::Ran), (1, PointOutcome::Jammed)]
+    );
+    let (flow, jam) = (&sweep.manifest.points[0], &sweep.manifest.points[1]);
+    assert_eq!(sweep.status(flow), PointStatus::Done);
+    assert_eq!(
+        sweep.status(jam),
+        PointStatus::Jammed("jammed at strain 0.15".into())
+    );
+    assert!(sweep.status(jam).is_complete());
+    assert!(!sweep.point_dir(jam).join("network").exists());
+    // summary.csv: the flowing point per convention, the jammed one in one row, η_r inf.
+    let summary = std::fs::read_to_string(dir.path().join("summary.csv")).unwrap();
+    let header: Vec<&str> = summary.lines().next().unwrap().split(',').collect();
+    assert_eq!(header.last(), Some(&"outcome"));
+    let rows: Vec<Vec<&str>> = summary
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), 2 + 1);
+    assert!(rows.iter().all(|r| r.len() == header.len()), "{summary}");
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let jammed: Vec<&Vec<&str>> = rows.iter().filter(|r| r[0] == "1").collect();
+    assert_eq!(jammed.len(), 1);
+    assert_eq!(jammed[0][col("eta_r")], "inf");
+    assert_eq!(jammed[0][col("outcome")], "jammed");
+    assert_eq!(jammed[0][col("tau1_mean")], "");
+    assert!(rows
+        .iter()
+        .filter(|r| r[0] == "0")
+        .all(|r| r[col("outcome")] == "finished" && r[col("eta_r")] != "inf"));
+    // Nothing is left to run, and the report leaves the jammed point out, saying why.
+    let again = sweep.run_all(&sim, 1).unwrap();
+    assert_eq!(again.already_done, 2);
+    let (points, notes) = study::report::collect(dir.path()).unwrap();
+    assert_eq!(points.len(), 1);
+    assert!(
+        notes.iter().any(|n| n.contains("jammed at strain 0.15")),
+        "{notes:?}"
+    );
 }
