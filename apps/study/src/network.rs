@@ -81,6 +81,14 @@ pub enum NetworkError {
         /// Cause.
         source: std::io::Error,
     },
+    /// No frame lies at or past the transient, so every average would be empty.
+    #[error("{dir}: {message}")]
+    NothingToAverage {
+        /// The run folder.
+        dir: PathBuf,
+        /// Where its frames end against the transient.
+        message: String,
+    },
 }
 
 /// Averages of one convention over the frames after the transient.
@@ -225,12 +233,27 @@ pub fn analyse_run(run: &Run, opts: &NetworkOptions) -> Result<Vec<FrameResult>,
     Ok(results?)
 }
 
-/// Analyse a loaded run and write the files.
+/// Analyse a loaded run and write the files. A run with no frame at or past the transient is
+/// refused before anything is written: its averages would be empty (NaN), not a measurement.
 pub fn analyse_and_write(
     run: &Run,
     out: &Path,
     opts: &NetworkOptions,
 ) -> Result<Averages, NetworkError> {
+    if !run.frames.iter().any(|f| f.strain >= opts.transient) {
+        let last = run.frames.iter().map(|f| f.strain).reduce(f64::max);
+        return Err(NetworkError::NothingToAverage {
+            dir: run.dir.clone(),
+            message: match last {
+                Some(last) => format!(
+                    "no frame at or past the transient (strain {}; the last frame is at \
+                     strain {last}): nothing to average; lower --transient",
+                    opts.transient
+                ),
+                None => "the run has no frames: nothing to average".into(),
+            },
+        });
+    }
     std::fs::create_dir_all(out).map_err(io_err(out))?;
     let results = analyse_run(run, opts)?;
     let facts = run.facts();

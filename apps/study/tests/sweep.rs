@@ -169,3 +169,53 @@ fn a_jammed_point_is_recorded_as_a_result_without_a_network() {
         "{notes:?}"
     );
 }
+
+#[test]
+fn network_refuses_a_run_with_no_frame_past_the_transient_naming_its_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    std::fs::create_dir_all(&run).unwrap();
+    let point = study::sweep::StatePoint {
+        index: 0,
+        dim: 2,
+        phi: 0.78,
+        stress: 1.0,
+        particles: 16,
+        seed: 1,
+    };
+    use study::sweep::Simulator;
+    SyntheticSimulator::default()
+        .run(&point, &settings(), &run, &|_| {})
+        .unwrap();
+    let out = dir.path().join("net");
+    let opts = study::network::NetworkOptions {
+        transient: 0.5,
+        progress: false,
+        ..Default::default()
+    };
+    let e = study::network::run_network(&run, &out, &opts)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains(&run.display().to_string()), "{e}");
+    assert!(e.contains("no frame at or past the transient"), "{e}");
+    assert!(e.contains("last frame is at strain 0.3"), "{e}");
+    assert!(!out.exists(), "nothing is written");
+    // The command says so and fails, rather than printing NaN averages.
+    let r = std::process::Command::new(env!("CARGO_BIN_EXE_study"))
+        .args(["network", &run.display().to_string(), "--transient", "0.5"])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(!r.status.success());
+    assert!(err.contains("no frame at or past the transient"), "{err}");
+    assert!(!String::from_utf8_lossy(&r.stdout).contains("NaN") && !err.contains("NaN"));
+    // With a transient the frames reach, it runs.
+    let opts = study::network::NetworkOptions {
+        transient: 0.3,
+        ..opts
+    };
+    let avg = study::network::run_network(&run, &out, &opts).unwrap();
+    assert_eq!(avg.conventions[0].frames, 1);
+}
