@@ -46,7 +46,8 @@
 //! DIR/rheology.csv        one row per frame (columns: output::RHEOLOGY_COLUMNS)
 //! DIR/frames/particles/chunk-NNNNNN.parquet      frames_io schema, one file per chunk
 //! DIR/frames/interactions/chunk-NNNNNN.parquet
-//! DIR/checkpoint.bin      state at the last chunk boundary (output module docs)
+//! DIR/checkpoint.bin      state at the last chunk boundary, or where the run jammed
+//!                         or a guard stopped it (output module docs)
 //! ```
 //!
 //! # Modules, in data-flow order
