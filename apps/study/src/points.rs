@@ -2,9 +2,42 @@
 //! built from, each mean with its standard error from block averaging (frames are correlated)
 //! and the effective number of independent frames behind it.
 
-use crate::report::PointData;
+use crate::report::{find_sweeps, PointData};
 use crate::stats::Stat;
+use crate::sweep::{PointStatus, StatePoint, Sweep, SweepSettings};
 use std::fmt::Write as _;
+use std::path::Path;
+
+/// A point whose run shear-jammed: a result (η_r infinite), with no frames to average.
+#[derive(Clone, Debug)]
+pub struct JammedPoint {
+    /// Its sweep's settings.
+    pub settings: SweepSettings,
+    /// The point.
+    pub point: StatePoint,
+    /// Where it jammed, as its marker says.
+    pub note: String,
+}
+
+/// Every jammed point of every sweep under `dir`.
+pub fn jammed_points(dir: &Path) -> Vec<JammedPoint> {
+    let mut out = Vec::new();
+    for sd in find_sweeps(dir) {
+        let Ok(sweep) = Sweep::open(&sd) else {
+            continue;
+        };
+        for p in &sweep.manifest.points {
+            if let PointStatus::Jammed(note) = sweep.status(p) {
+                out.push(JammedPoint {
+                    settings: sweep.manifest.settings.clone(),
+                    point: p.clone(),
+                    note,
+                });
+            }
+        }
+    }
+    out
+}
 
 /// The header of `points.csv`.
 pub const HEADER: &str = "dim,particles,phi,stress,strain,fidelity,outcome,eta_r,eta_r_err,\
@@ -23,22 +56,46 @@ fn text(s: &str) -> String {
     format!("\"{}\"", s.replace('"', "\"\""))
 }
 
-/// How the point's run ended. Every point the report collects has finished its run.
-fn outcome(_: &PointData) -> &'static str {
-    "finished"
-}
-
-/// The table, points sorted by (dimension, N, φ, σ̃).
-pub fn points_csv(points: &[PointData]) -> String {
-    let mut sorted: Vec<&PointData> = points.iter().collect();
-    sorted.sort_by(|a, b| {
-        (a.point.dim, a.point.particles)
-            .cmp(&(b.point.dim, b.point.particles))
-            .then(a.point.phi.total_cmp(&b.point.phi))
-            .then(a.point.stress.total_cmp(&b.point.stress))
+/// The table: finished points with their measurements, jammed points with η_r infinite and
+/// nothing else measured; rows sorted by (dimension, N, φ, σ̃).
+pub fn points_csv(points: &[PointData], jammed: &[JammedPoint]) -> String {
+    let mut rows: Vec<(&StatePoint, String)> =
+        points.iter().map(|p| (&p.point, finished_row(p))).collect();
+    for j in jammed {
+        let p = &j.point;
+        let empty = ",".repeat(HEADER.split(',').count() - 9);
+        rows.push((
+            p,
+            format!(
+                "{},{},{},{},{},{},jammed,inf{empty}{},{}",
+                p.dim,
+                p.particles,
+                p.phi,
+                p.stress,
+                j.settings.strain,
+                j.settings.fidelity,
+                p.seed,
+                text(&j.note)
+            ),
+        ));
+    }
+    rows.sort_by(|(a, _), (b, _)| {
+        (a.dim, a.particles)
+            .cmp(&(b.dim, b.particles))
+            .then(a.phi.total_cmp(&b.phi))
+            .then(a.stress.total_cmp(&b.stress))
     });
     let mut s = format!("{HEADER}\n");
-    for p in sorted {
+    for (_, row) in rows {
+        s.push_str(&row);
+        s.push('\n');
+    }
+    s
+}
+
+fn finished_row(p: &PointData) -> String {
+    let mut s = String::new();
+    {
         let a = &p.averages;
         let both = |q: &str| {
             let (o, r) = (a.get("open", q), a.get("periodic", q));
@@ -55,14 +112,13 @@ pub fn points_csv(points: &[PointData]) -> String {
         let tau1 = a.get("periodic", "tau1_per_n");
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},finished,{},{},{},{},{},{},{},{},{},{},{},{},{}",
             p.point.dim,
             p.point.particles,
             p.point.phi,
             p.point.stress,
             p.settings.strain,
             p.settings.fidelity,
-            outcome(p),
             num(rheo.and_then(|r| r.eta_r)),
             num(rheo.and_then(|r| r.eta_r_err)),
             num(ff.mean),
@@ -78,5 +134,38 @@ pub fn points_csv(points: &[PointData]) -> String {
             text(&p.simulator),
         );
     }
+    s.pop();
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_jammed_point_is_a_row_with_infinite_viscosity_and_nothing_else_measured() {
+        let jammed = JammedPoint {
+            settings: SweepSettings::default(),
+            point: StatePoint {
+                index: 3,
+                dim: 3,
+                phi: 0.57,
+                stress: 100.0,
+                particles: 500,
+                seed: 4,
+            },
+            note: "jammed at strain 2.5".into(),
+        };
+        let table = points_csv(&[], &[jammed]);
+        let mut lines = table.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let row: Vec<&str> = lines.next().unwrap().split(',').collect();
+        assert_eq!(row.len(), header.len(), "{row:?}");
+        let col = |name: &str| row[header.iter().position(|c| *c == name).unwrap()];
+        assert_eq!(col("outcome"), "jammed");
+        assert_eq!(col("eta_r"), "inf");
+        assert_eq!(col("tau1_per_n_periodic"), "");
+        assert_eq!(col("seed"), "4");
+        assert_eq!(col("simulator"), "\"jammed at strain 2.5\"");
+    }
 }

@@ -156,6 +156,13 @@ pub fn collect(dir: &Path) -> Result<(Vec<PointData>, Vec<String>), ReportError>
             let pd = sweep.point_dir(p);
             match sweep.status(p) {
                 PointStatus::Done => {}
+                PointStatus::Jammed(m) => {
+                    notes.push(format!(
+                        "point {} {m} (η_r infinite): no steady state, left out of the figures",
+                        pd.display()
+                    ));
+                    continue;
+                }
                 other => {
                     notes.push(format!(
                         "point {} not complete ({other:?}): left out",
@@ -298,12 +305,15 @@ pub fn make_report(dir: &Path) -> Result<ReportSummary, ReportError> {
         ..Default::default()
     };
     let table = out.join("points.csv");
-    crate::network::write_atomic(&table, crate::points::points_csv(&points).as_bytes()).map_err(
-        |e| ReportError::Io {
-            path: table.clone(),
-            message: e.to_string(),
-        },
-    )?;
+    let jammed = crate::points::jammed_points(dir);
+    crate::network::write_atomic(
+        &table,
+        crate::points::points_csv(&points, &jammed).as_bytes(),
+    )
+    .map_err(|e| ReportError::Io {
+        path: table.clone(),
+        message: e.to_string(),
+    })?;
     if points.is_empty() {
         rep.missing
             .push("every figure: no complete state point was found".into());
