@@ -5,8 +5,13 @@
 //! line; nothing is silently fixed.
 
 use serde::{Deserialize, Serialize};
-use std::io::BufRead;
+use std::io::Read;
 use thiserror::Error;
+
+/// At most this many vertices (and edges): the filtration indexes both with `u32`, keeping
+/// `u32::MAX` as a sentinel. A larger count is refused at construction instead of aborting
+/// later on an allocation that cannot succeed.
+pub const MAX_VERTICES: usize = u32::MAX as usize;
 
 /// One edge `u — v` of weight `w`. On a periodic domain `shift` says which image of `v` the
 /// edge reaches from `u` (in units of the box vectors); reversing the edge negates it.
@@ -104,6 +109,22 @@ pub enum GraphError {
         /// The offending value.
         value: f64,
     },
+    /// More vertices than the filtration can index ([`MAX_VERTICES`]).
+    #[error("{vertices} vertices: at most {max} can be indexed (renumber sparse ids densely)")]
+    TooManyVertices {
+        /// The vertex count asked for.
+        vertices: usize,
+        /// The limit, [`MAX_VERTICES`].
+        max: usize,
+    },
+    /// More edges than the filtration can index ([`MAX_VERTICES`]).
+    #[error("{edges} edges: at most {max} can be indexed")]
+    TooManyEdges {
+        /// The edge count given.
+        edges: usize,
+        /// The limit, [`MAX_VERTICES`].
+        max: usize,
+    },
     /// A malformed line of a CSV input.
     #[error("{source_name}, line {line}: {message}")]
     Csv {
@@ -128,7 +149,8 @@ pub struct WeightedGraph {
 }
 
 impl WeightedGraph {
-    /// A graph off the torus: every edge's shift must be zero.
+    /// A graph off the torus: every edge's shift must be zero. At most [`MAX_VERTICES`]
+    /// vertices and edges; nothing here allocates per vertex.
     pub fn new(vertices: usize, edges: Vec<Edge>) -> Result<Self, GraphError> {
         Self::build(vertices, edges, 0)
     }
@@ -156,6 +178,18 @@ impl WeightedGraph {
     }
 
     fn build(vertices: usize, edges: Vec<Edge>, shift_dim: usize) -> Result<Self, GraphError> {
+        if vertices > MAX_VERTICES {
+            return Err(GraphError::TooManyVertices {
+                vertices,
+                max: MAX_VERTICES,
+            });
+        }
+        if edges.len() > MAX_VERTICES {
+            return Err(GraphError::TooManyEdges {
+                edges: edges.len(),
+                max: MAX_VERTICES,
+            });
+        }
         for (k, e) in edges.iter().enumerate() {
             for vertex in [e.u, e.v] {
                 if vertex >= vertices {
@@ -235,9 +269,11 @@ impl WeightedGraph {
 
     /// Reads a CSV edge list with a header naming the columns `source,target,weight` (any
     /// order, extra columns ignored) and optionally `shift_x,shift_y[,shift_z]`, which make the
-    /// graph periodic. Vertex ids are 0-based; the vertex count is `vertices` if given, else the
-    /// largest id + 1. `source_name` is used in error messages.
-    pub fn from_csv<R: BufRead>(
+    /// graph periodic. Vertex ids are the 0-based vertex indices (below [`MAX_VERTICES`]); the
+    /// vertex count is `vertices` if given, else the largest id + 1. `source_name` is used in
+    /// error messages. Sparse ids (database keys) are better read with [`crate::EdgeReader`]
+    /// and renumbered, as the command line does.
+    pub fn from_csv<R: Read>(
         reader: R,
         source_name: &str,
         vertices: Option<usize>,

@@ -23,7 +23,7 @@
 //! ```
 #![warn(missing_docs)]
 
-mod csv;
+pub mod csv;
 pub mod diagram;
 pub mod distance;
 pub mod graph;
@@ -36,15 +36,18 @@ pub mod summary;
 mod triangles;
 mod unionfind;
 
+pub use csv::{EdgeReader, EdgeRow};
 pub use diagram::{Diagram, PersistencePair, WindingLengthError};
 pub use distance::{bottleneck, wasserstein, DistanceError, EssentialPolicy};
-pub use graph::{Edge, GraphError, WeightedGraph};
+pub use graph::{Edge, GraphError, WeightedGraph, MAX_VERTICES};
 pub use periodic_box::{BoxError, PeriodicBox};
 pub use persistence::{
-    persistence, persistence_batch, Boundary, Options, Order, Persistence, PersistenceError,
-    Spanning,
+    persistence, persistence_batch, persistence_with_cycles, Boundary, Cycles, Options, Order,
+    Persistence, PersistenceError, Spanning,
 };
-pub use summary::{diagram_density, linear_grid, total_persistence, BettiCurve, DiagramDensity};
+pub use summary::{
+    diagram_density, linear_grid, linear_grid_at, total_persistence, BettiCurve, DiagramDensity,
+};
 
 /// The README's Rust examples, compiled and run as doctests.
 #[doc = include_str!("../README.md")]

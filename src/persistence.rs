@@ -123,6 +123,14 @@ pub enum PersistenceError {
         /// The infinity that is allowed.
         allowed: &'static str,
     },
+    /// The per-vertex tables could not be allocated: the vertex count is beyond this machine.
+    #[error("{vertices} vertices need {bytes} bytes of tables, more than can be allocated")]
+    TooLarge {
+        /// The graph's vertex count.
+        vertices: usize,
+        /// The bytes asked for.
+        bytes: usize,
+    },
     /// The periodic quotient was asked of a graph without lattice shifts.
     #[error("the periodic boundary needs a periodic graph (edges with lattice shifts, built by WeightedGraph::periodic or from shift columns)")]
     NotPeriodic,
@@ -227,6 +235,92 @@ pub fn persistence(
     graph: &WeightedGraph,
     options: &Options,
 ) -> Result<Persistence, PersistenceError> {
+    let (mut p, cycles) = compute(graph, options, options.cycles)?;
+    if let (Some(c), Some(d1)) = (cycles, p.diagrams.get_mut(1)) {
+        for (j, pair) in d1.pairs.iter_mut().enumerate() {
+            pair.set_cycle_walk(c.cycle_walk(j));
+            if let Some(dc) = c.death_cycle(j) {
+                pair.set_death_cycle(dc);
+            }
+        }
+    }
+    Ok(p)
+}
+
+/// [`persistence()`] with representative cycles (whatever `options.cycles` says) that are not
+/// attached to the points but walked on demand, one point at a time: the cycles of a large
+/// graph can add up to far more than memory (10⁶ random edges: 1.6·10⁸ cycle entries), and a
+/// caller writing them out never needs them all at once. Point `j` of the dimension-1 diagram
+/// gets from the [`Cycles`] exactly what `persistence()` with `cycles` would attach to it.
+pub fn persistence_with_cycles<'g>(
+    graph: &'g WeightedGraph,
+    options: &Options,
+) -> Result<(Persistence, Cycles<'g>), PersistenceError> {
+    let (p, cycles) = compute(graph, options, true)?;
+    Ok((p, cycles.expect("cycles were asked for")))
+}
+
+/// The representative cycles of a dimension-1 diagram, walked on demand (see
+/// [`persistence_with_cycles`]).
+pub struct Cycles<'g> {
+    edges: &'g [crate::graph::Edge],
+    forest: Forest,
+    /// Birth edge of each point, in diagram order.
+    birth_edge: Vec<u32>,
+    /// Points whose fundamental cycle winds by a winding their component already holds: the
+    /// earlier loops (birth edges) whose windings add up to it, with their coefficients.
+    contractible: HashMap<u32, Vec<(usize, i64)>>,
+    /// With triangles, per point: the cycle-closing edges of the column that kills it (empty
+    /// for a point that never dies).
+    death_members: Vec<Vec<usize>>,
+}
+
+impl Cycles<'_> {
+    /// Number of points (the dimension-1 diagram's).
+    pub fn len(&self) -> usize {
+        self.birth_edge.len()
+    }
+
+    /// True when the diagram has no points.
+    pub fn is_empty(&self) -> bool {
+        self.birth_edge.is_empty()
+    }
+
+    /// Point `j`'s representative at birth as a closed walk `(edge, direction)` starting with
+    /// its birth edge forwards; see [`PersistencePair::cycle`] and
+    /// [`PersistencePair::cycle_directions`].
+    pub fn cycle_walk(&self, j: usize) -> Vec<(usize, i8)> {
+        let birth_edge = self.birth_edge[j] as usize;
+        match self.contractible.get(&(j as u32)) {
+            None => self.forest.fundamental_cycle(self.edges, birth_edge),
+            Some(terms) => self
+                .forest
+                .contractible_cycle(self.edges, birth_edge, terms),
+        }
+    }
+
+    /// With triangles, for a point that dies: a cycle still non-trivial just before its
+    /// death (edge indices, sorted); see [`PersistencePair::death_cycle`].
+    pub fn death_cycle(&self, j: usize) -> Option<Vec<usize>> {
+        let members = self.death_members.get(j).filter(|m| !m.is_empty())?;
+        Some(self.forest.cycle_sum(self.edges, members))
+    }
+}
+
+/// Tries to allocate `n` copies of `value`: a vertex count beyond the machine is an error.
+fn try_filled<T: Clone>(n: usize, value: T) -> Option<Vec<T>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n).ok()?;
+    v.resize(n, value);
+    Some(v)
+}
+
+/// The filtration; with `want_cycles`, the representative cycles of its loops (not attached).
+fn compute<'g>(
+    graph: &'g WeightedGraph,
+    options: &Options,
+    want_cycles: bool,
+) -> Result<(Persistence, Option<Cycles<'g>>), PersistenceError> {
     let order = options.order;
     let sign = order.sign();
     let limit_key = match order {
@@ -279,7 +373,11 @@ pub fn persistence(
     let key_of = |rank: usize| crate::sort::unsortable(sorted[rank].0);
 
     // Vertex entry keys: explicit, or +∞ (= not yet entered) until the first edge.
-    let mut births = vec![f64::INFINITY; n];
+    let too_large = |bytes_per_vertex: usize| PersistenceError::TooLarge {
+        vertices: n,
+        bytes: n.saturating_mul(bytes_per_vertex),
+    };
+    let mut births = try_filled(n, f64::INFINITY).ok_or_else(|| too_large(8))?;
     if let Some(values) = graph.vertex_values() {
         for (v, &x) in values.iter().enumerate() {
             births[v] = sign * x;
@@ -307,7 +405,7 @@ pub fn persistence(
         }
     }
 
-    let mut uf = UnionFind::new(&births, periodic);
+    let mut uf = UnionFind::try_new(&births, periodic).ok_or_else(|| too_large(28))?;
     let to_value = |key: f64| sign * key;
     let keep = |b: f64, d: Option<f64>| options.keep_zero || d != Some(b);
     // Dimension 0 in filtration order of deaths; the essential classes are appended below.
@@ -359,7 +457,7 @@ pub fn persistence(
                 let lat = lattices.entry(ru as u32).or_default();
                 match lat.express(widen(w)) {
                     Some(of) => {
-                        if options.cycles {
+                        if want_cycles {
                             contractible.insert(index, of);
                         }
                     }
@@ -392,7 +490,7 @@ pub fn persistence(
                 span.observe(&merged, sign * key);
                 lattices.insert(root as u32, merged);
             }
-            if options.cycles {
+            if want_cycles {
                 tree_edges.push(k);
             }
         }
@@ -430,12 +528,13 @@ pub fn persistence(
             &sorted,
             &positive,
             periodic,
-            options.cycles,
+            want_cycles,
         ));
     }
 
-    let forest = options.cycles.then(|| Forest::new(n, edges, &tree_edges));
     let mut d1 = Vec::with_capacity(loops.len());
+    // With cycles: which loop each point of d1 is, to find its representative later.
+    let mut d1_loops: Vec<u32> = Vec::new();
     for (i, l) in loops.iter().enumerate() {
         let birth = key_of(l.rank as usize);
         let death_rank = tri.as_ref().and_then(|t| t.death_of[i]);
@@ -448,31 +547,53 @@ pub fn persistence(
             pair.set_winding(&l.winding[..dim])
                 .expect("a periodic graph has 1 to 3 shift components");
         }
-        if let Some(f) = &forest {
-            let birth_edge = sorted[l.rank as usize].1 as usize;
-            let walk = match contractible.get(&(i as u32)) {
-                None => f.fundamental_cycle(edges, birth_edge),
-                Some(of) => {
-                    let terms: Vec<(usize, i64)> = of
-                        .iter()
-                        .map(|&(g, c)| (sorted[loops[g as usize].rank as usize].1 as usize, c))
-                        .collect();
-                    f.contractible_cycle(edges, birth_edge, &terms)
-                }
-            };
-            pair.set_cycle_walk(walk);
-            if let (Some(t), Some(_)) = (&tri, death_rank) {
-                let members: Vec<usize> = t.death_columns[i]
-                    .iter()
-                    .map(|&r| sorted[r as usize].1 as usize)
-                    .collect();
-                pair.set_death_cycle(f.cycle_sum(edges, &members));
-            }
+        if want_cycles {
+            d1_loops.push(i as u32);
         }
         d1.push(pair);
     }
     sort_pairs(&mut d0, sign);
-    sort_pairs(&mut d1, sign);
+    if want_cycles {
+        sort_pairs_with(&mut d1, &mut d1_loops, sign);
+    } else {
+        sort_pairs(&mut d1, sign);
+    }
+    let cycles = want_cycles.then(|| {
+        let edge_of = |i: u32| sorted[loops[i as usize].rank as usize].1;
+        let mut death_columns = tri
+            .as_mut()
+            .map(|t| std::mem::take(&mut t.death_columns))
+            .unwrap_or_default();
+        let death_members = if death_columns.is_empty() {
+            Vec::new()
+        } else {
+            d1_loops
+                .iter()
+                .map(|&i| {
+                    std::mem::take(&mut death_columns[i as usize])
+                        .into_iter()
+                        .map(|r| sorted[r as usize].1 as usize)
+                        .collect()
+                })
+                .collect()
+        };
+        let contractible = d1_loops
+            .iter()
+            .enumerate()
+            .filter_map(|(j, i)| {
+                let of = contractible.get(i)?;
+                let terms = of.iter().map(|&(g, c)| (edge_of(g) as usize, c)).collect();
+                Some((j as u32, terms))
+            })
+            .collect();
+        Cycles {
+            edges,
+            forest: Forest::new(n, edges, &tree_edges),
+            birth_edge: d1_loops.iter().map(|&i| edge_of(i)).collect(),
+            contractible,
+            death_members,
+        }
+    });
     let mut diagrams = vec![
         Diagram {
             dimension: 0,
@@ -498,7 +619,7 @@ pub fn persistence(
         });
     }
 
-    Ok(Persistence {
+    let p = Persistence {
         order,
         boundary: options.boundary,
         end,
@@ -509,7 +630,8 @@ pub fn persistence(
         triangles: triangle_count,
         diagrams,
         spanning: periodic.then(|| span.finish()),
-    })
+    };
+    Ok((p, cycles))
 }
 
 /// Persistence of many graphs in parallel (rayon), in input order.
@@ -544,6 +666,32 @@ fn sort_pairs(pairs: &mut [PersistencePair], sign: f64) {
     };
     if !pairs.is_sorted_by(|a, b| order(a, b).is_le()) {
         pairs.sort_by(order);
+    }
+}
+
+/// [`sort_pairs`], carrying a tag per pair along.
+fn sort_pairs_with(pairs: &mut Vec<PersistencePair>, tags: &mut Vec<u32>, sign: f64) {
+    let key = |p: &PersistencePair| {
+        (
+            p.death.is_none(),
+            sign * p.death.unwrap_or(0.0),
+            sign * p.birth,
+        )
+    };
+    let le = |a: &PersistencePair, b: &PersistencePair| {
+        let (ka, kb) = (key(a), key(b));
+        ka.0.cmp(&kb.0)
+            .then(ka.1.total_cmp(&kb.1))
+            .then(ka.2.total_cmp(&kb.2))
+    };
+    if pairs.is_sorted_by(|a, b| le(a, b).is_le()) {
+        return;
+    }
+    let mut both: Vec<(PersistencePair, u32)> = pairs.drain(..).zip(tags.drain(..)).collect();
+    both.sort_by(|a, b| le(&a.0, &b.0));
+    for (p, t) in both {
+        pairs.push(p);
+        tags.push(t);
     }
 }
 

@@ -84,12 +84,22 @@ impl BettiCurve {
 
 /// `k` evenly spaced thresholds from `start` to `stop` inclusive (`k = 1` gives `[start]`).
 pub fn linear_grid(start: f64, stop: f64, k: usize) -> Vec<f64> {
-    match k {
-        0 => Vec::new(),
-        1 => vec![start],
-        _ => (0..k)
-            .map(|i| start + (stop - start) * i as f64 / (k - 1) as f64)
-            .collect(),
+    (0..k).map(|i| linear_grid_at(start, stop, k, i)).collect()
+}
+
+/// Threshold `i` of [`linear_grid`]`(start, stop, k)`, for grids written out one point at a
+/// time rather than held.
+pub fn linear_grid_at(start: f64, stop: f64, k: usize, i: usize) -> f64 {
+    if k <= 1 {
+        return start;
+    }
+    let x = start + (stop - start) * i as f64 / (k - 1) as f64;
+    if x.is_finite() {
+        x
+    } else {
+        // Ends near ±f64::MAX: the difference overflows, the weighted mean does not.
+        let t = i as f64 / (k - 1) as f64;
+        start * (1.0 - t) + stop * t
     }
 }
 

@@ -26,24 +26,29 @@ pub(crate) struct UnionFind {
 
 impl UnionFind {
     /// `n` singletons with the given birth keys (`+∞`: not yet entered).
+    #[cfg(test)]
     pub(crate) fn new(births: &[f64], periodic: bool) -> Self {
-        UnionFind {
-            nodes: births
-                .iter()
-                .enumerate()
-                .map(|(k, &birth)| Node {
-                    birth,
-                    parent: k as u32,
-                    rank: 0,
-                    winds: false,
-                })
-                .collect(),
-            offset: if periodic {
-                vec![[0; 3]; births.len()]
-            } else {
-                Vec::new()
-            },
+        Self::try_new(births, periodic).expect("test sizes fit")
+    }
+
+    /// As `new`, or `None` when the tables cannot be allocated (a vertex count beyond the
+    /// machine is an error for the caller to report, not an abort).
+    pub(crate) fn try_new(births: &[f64], periodic: bool) -> Option<Self> {
+        let n = births.len();
+        let mut nodes = Vec::new();
+        nodes.try_reserve_exact(n).ok()?;
+        nodes.extend(births.iter().enumerate().map(|(k, &birth)| Node {
+            birth,
+            parent: k as u32,
+            rank: 0,
+            winds: false,
+        }));
+        let mut offset = Vec::new();
+        if periodic {
+            offset.try_reserve_exact(n).ok()?;
+            offset.resize(n, [0; 3]);
         }
+        Some(UnionFind { nodes, offset })
     }
 
     /// Birth key stored at `x` (the component's oldest birth when `x` is a root).
