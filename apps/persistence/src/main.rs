@@ -1,14 +1,25 @@
 //! `persistence`: weighted-graph CSV in, persistence diagrams and summaries out (JSON).
 
+mod input;
+mod output;
+
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use graph_persistence::{
-    bottleneck, linear_grid, persistence, wasserstein, Boundary, Diagram, EssentialPolicy, Options,
-    Order, Persistence, Spanning, WeightedGraph,
+    bottleneck, persistence, persistence_with_cycles, wasserstein, Boundary, Diagram,
+    EssentialPolicy, Options, Order, PersistencePair,
 };
-use serde::{Deserialize, Serialize};
-use std::io::{BufReader, Read, Write};
+use input::Parallel;
+use output::{AtomicFile, BettiGrid, Number, Report};
+use serde::Deserialize;
+use std::io::{BufReader, BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
+
+/// Exit status of `distance` when the distance is infinite (the JSON is still written).
+const EXIT_INFINITE: i32 = 3;
+
+/// The most `--betti-grid` points: its JSON alone would pass 4 GB beyond this.
+const MAX_GRID: usize = 100_000_000;
 
 #[derive(Parser)]
 #[command(
@@ -55,21 +66,22 @@ enum Command {
         /// Filtration direction.
         #[arg(long, value_enum, default_value = "superlevel")]
         order: OrderArg,
-        /// Superlevel: edges below this weight are left out (default 0).
-        #[arg(long, conflicts_with = "ceiling", allow_negative_numbers = true)]
+        /// Superlevel: edges below this weight are left out (default 0; `-inf` keeps all).
+        #[arg(long, conflicts_with = "ceiling", allow_hyphen_values = true)]
         floor: Option<f64>,
         /// Sublevel: edges above this weight are left out (default: none).
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_hyphen_values = true)]
         ceiling: Option<f64>,
-        /// Number of vertices (default: largest id + 1).
-        #[arg(long)]
-        vertices: Option<usize>,
+        /// Declares the vertex set as the ids 0..N (ids must be below N; "vertices" reports
+        /// N). Default: the ids that occur.
+        #[arg(long, value_name = "N", allow_hyphen_values = true)]
+        vertices: Option<String>,
         /// Keep points whose death equals their birth.
         #[arg(long)]
         keep_zero: bool,
-        /// Also write β curves sampled at K evenly spaced thresholds.
-        #[arg(long, value_name = "K")]
-        betti_grid: Option<usize>,
+        /// Also write β curves sampled at K evenly spaced thresholds (K ≤ 10^8).
+        #[arg(long, value_name = "K", allow_hyphen_values = true)]
+        betti_grid: Option<String>,
         /// `open` drops edges that cross the periodic boundary; `periodic` keeps them (the
         /// quotient on the torus). Default: periodic when the CSV has shift columns.
         #[arg(long, value_enum)]
@@ -80,11 +92,19 @@ enum Command {
         /// Attach a representative cycle (edge indices, 0-based data rows) to each loop.
         #[arg(long)]
         cycles: bool,
-        /// Write the JSON here instead of standard output.
+        /// Parallel edges (same endpoints and shift): `keep` every copy (each closes a
+        /// loop), keep the `first` to enter the filtration, or refuse them (`error`).
+        #[arg(long, value_enum, default_value = "keep")]
+        parallel: Parallel,
+        /// Indent the JSON (default: compact).
+        #[arg(long)]
+        pretty: bool,
+        /// Write the JSON here instead of standard output (complete or not at all).
         #[arg(long, short)]
         output: Option<PathBuf>,
     },
-    /// Distance between two diagrams written by `persistence diagram`.
+    /// Distance between two diagrams written by `persistence diagram`. Exit status 3: the
+    /// distance is infinite (written as "infinity").
     Distance {
         /// First diagram file (JSON).
         a: PathBuf,
@@ -93,9 +113,9 @@ enum Command {
         /// Bottleneck or p-Wasserstein (ground metric L∞).
         #[arg(long, value_enum, default_value = "bottleneck")]
         metric: MetricArg,
-        /// Exponent of the Wasserstein distance (≥ 1).
-        #[arg(long, default_value_t = 1.0)]
-        p: f64,
+        /// Exponent of the Wasserstein distance (≥ 1; default 1).
+        #[arg(long, allow_hyphen_values = true)]
+        p: Option<f64>,
         /// Homological dimension to compare.
         #[arg(long, default_value_t = 0)]
         dimension: usize,
@@ -103,52 +123,23 @@ enum Command {
         /// matched among themselves by birth (different counts give an infinite distance).
         #[arg(long, value_enum, default_value = "floor")]
         essential: EssentialArg,
+        /// Indent the JSON (default: compact).
+        #[arg(long)]
+        pretty: bool,
     },
 }
 
-/// The JSON a `diagram` call writes (and `distance` reads back).
-#[derive(Serialize, Deserialize)]
-struct DiagramOutput {
-    order: Order,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    floor: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    ceiling: Option<Option<f64>>,
-    /// Where essential points are closed for τ (the floor, the ceiling, or the last value).
-    end: f64,
-    boundary: Boundary,
-    vertices: usize,
-    edges: usize,
-    excluded_edges: usize,
-    #[serde(default)]
-    cut_edges: usize,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    triangles: Option<usize>,
-    diagrams: Vec<Diagram>,
-    total_persistence: Vec<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    spanning: Option<Spanning>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    betti_curve: Option<BettiGrid>,
-}
-
-#[derive(Serialize, Deserialize)]
-struct BettiGrid {
-    thresholds: Vec<f64>,
-    betti0: Vec<usize>,
-    betti1: Vec<usize>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    betti2: Option<Vec<usize>>,
-}
-
 fn main() {
-    if let Err(e) = run(Cli::parse()) {
-        eprintln!("persistence: {e:#}");
-        std::process::exit(1);
+    match run(Cli::parse()) {
+        Ok(code) => std::process::exit(code),
+        Err(e) => {
+            eprintln!("persistence: {e:#}");
+            std::process::exit(1);
+        }
     }
 }
 
-fn run(cli: Cli) -> Result<()> {
+fn run(cli: Cli) -> Result<i32> {
     match cli.command {
         Command::Diagram {
             graph,
@@ -161,14 +152,35 @@ fn run(cli: Cli) -> Result<()> {
             boundary,
             triangles,
             cycles,
+            parallel,
+            pretty,
             output,
         } => {
-            let name = graph.display().to_string();
-            let g = read_graph(&graph, vertices)?;
             let order = match order {
                 OrderArg::Superlevel => Order::Superlevel,
                 OrderArg::Sublevel => Order::Sublevel,
             };
+            // Every request is checked before the input is read or anything allocated.
+            let vertices = vertices
+                .map(|s| {
+                    s.parse::<u64>()
+                        .ok()
+                        .filter(|&n| n <= graph_persistence::csv::MAX_ID + 1)
+                        .with_context(|| {
+                            format!("--vertices {s}: expected a count from 0 to 2^63 (ids are below 2^63)")
+                        })
+                })
+                .transpose()?;
+            let betti_grid = betti_grid
+                .map(|s| {
+                    s.parse::<usize>()
+                        .ok()
+                        .filter(|&k| k <= MAX_GRID)
+                        .with_context(|| {
+                            format!("--betti-grid {s}: expected a number of thresholds from 0 to {MAX_GRID}")
+                        })
+                })
+                .transpose()?;
             if order == Order::Superlevel && ceiling.is_some() {
                 bail!(
                     "--ceiling applies to --order sublevel; superlevel filtrations stop at --floor"
@@ -179,6 +191,16 @@ fn run(cli: Cli) -> Result<()> {
                     "--floor applies to --order superlevel; sublevel filtrations stop at --ceiling"
                 );
             }
+            let name = graph.display().to_string();
+            let input = if graph.as_os_str() == "-" {
+                let stdin = std::io::stdin().lock();
+                input::read(stdin, "<stdin>", vertices, parallel, order)?
+            } else {
+                let file =
+                    std::fs::File::open(&graph).with_context(|| format!("cannot open {name}"))?;
+                input::read(file, &name, vertices, parallel, order)?
+            };
+            let g = &input.graph;
             let boundary = match boundary {
                 Some(BoundaryArg::Open) => Boundary::Open,
                 Some(BoundaryArg::Periodic) => Boundary::Periodic,
@@ -194,10 +216,29 @@ fn run(cli: Cli) -> Result<()> {
                 ceiling: ceiling.unwrap_or(f64::INFINITY),
                 boundary,
                 triangles,
-                cycles,
+                cycles: false,
                 keep_zero,
             };
-            let p = persistence(&g, &options).with_context(|| name.clone())?;
+            if let Some(r) = input.first_parallel {
+                let what = match parallel {
+                    Parallel::Keep => "each copy closes a loop (--parallel first keeps one)",
+                    _ => "all but the first to enter the filtration left out",
+                };
+                eprintln!(
+                    "persistence: {name}: {} parallel edge(s) (counted in \"parallel_edges\"), the first on line {}: {}-{} as on line {}; {what}",
+                    input.parallel_edges, r.line, r.ids.0, r.ids.1, r.earlier_line,
+                );
+            }
+            // Cycles are walked while they are written, never all held.
+            let (p, reps) = if cycles {
+                let (p, c) = persistence_with_cycles(g, &options).with_context(|| name.clone())?;
+                (p, Some(c))
+            } else {
+                (
+                    persistence(g, &options).with_context(|| name.clone())?,
+                    None,
+                )
+            };
             if p.excluded_edges > 0 {
                 let (side, limit) = match order {
                     Order::Superlevel => ("below the floor", options.floor),
@@ -208,9 +249,42 @@ fn run(cli: Cli) -> Result<()> {
                     p.excluded_edges
                 );
             }
-            let out = diagram_output(&g, &p, &options, betti_grid);
-            let json = serde_json::to_string_pretty(&out)?;
-            write_output(output.as_deref(), &json)
+            for d in 0..p.diagrams.len() {
+                if !p.total_persistence(d).is_finite() {
+                    eprintln!(
+                        "persistence: {name}: the total persistence of dimension {d} exceeds the largest f64; written as \"infinity\""
+                    );
+                }
+            }
+            let grid = betti_grid.map(|k| {
+                let included = g.edges().iter().filter(|e| match order {
+                    Order::Superlevel => e.weight >= options.floor,
+                    Order::Sublevel => e.weight <= options.ceiling,
+                });
+                let start = match order {
+                    Order::Superlevel => included.map(|e| e.weight).fold(p.end, f64::max),
+                    Order::Sublevel => included.map(|e| e.weight).fold(p.end, f64::min),
+                };
+                BettiGrid {
+                    start,
+                    k,
+                    curves: (0..p.diagrams.len()).map(|d| p.betti_curve(d)).collect(),
+                }
+            });
+            let report = Report {
+                p: &p,
+                options: &options,
+                vertices: vertices.unwrap_or(g.vertex_count() as u64),
+                parallel_edges: input.parallel_edges,
+                parallel,
+                cycles: reps.as_ref(),
+                rows: input.rows.as_deref(),
+                grid,
+            };
+            write_to(output.as_deref(), |out| {
+                output::write_json(out, &report, pretty)
+            })?;
+            Ok(0)
         }
         Command::Distance {
             a,
@@ -219,28 +293,50 @@ fn run(cli: Cli) -> Result<()> {
             p,
             dimension,
             essential,
+            pretty,
         } => {
-            let (da, ea) = read_diagram(&a, dimension)?;
-            let (db, eb) = read_diagram(&b, dimension)?;
+            if matches!(metric, MetricArg::Bottleneck) && p.is_some() {
+                bail!("--p is the Wasserstein exponent; the bottleneck distance has none (use --metric wasserstein)");
+            }
+            let fa = read_diagram(&a, dimension)?;
+            let fb = read_diagram(&b, dimension)?;
+            let (na, nb) = (a.display(), b.display());
+            if fa.order != fb.order {
+                bail!(
+                    "{na} is a {:?} diagram and {nb} a {:?} one: a distance compares diagrams of one filtration order",
+                    fa.order,
+                    fb.order
+                );
+            }
+            if fa.boundary != fb.boundary {
+                bail!(
+                    "{na} has the {:?} boundary and {nb} the {:?} one: compare diagrams of one convention",
+                    fa.boundary,
+                    fb.boundary
+                );
+            }
             let policy = match essential {
                 EssentialArg::Floor => EssentialPolicy::Floor,
                 EssentialArg::Match => EssentialPolicy::Match,
             };
             // Under `floor` each diagram closes its essential points at its own end.
             let (da, db) = match policy {
-                EssentialPolicy::Floor => (close_at(&da, ea), close_at(&db, eb)),
-                EssentialPolicy::Match => (da, db),
+                EssentialPolicy::Floor => {
+                    (close_at(fa.diagram, fa.end), close_at(fb.diagram, fb.end))
+                }
+                EssentialPolicy::Match => (fa.diagram, fb.diagram),
             };
+            let p = p.unwrap_or(1.0);
             let d = match metric {
-                MetricArg::Bottleneck => bottleneck(&da, &db, ea, policy)?,
-                MetricArg::Wasserstein => wasserstein(&da, &db, p, ea, policy)?,
+                MetricArg::Bottleneck => bottleneck(&da, &db, fa.end, policy)?,
+                MetricArg::Wasserstein => wasserstein(&da, &db, p, fa.end, policy)?,
             };
             let metric_name = match metric {
                 MetricArg::Bottleneck => "bottleneck",
                 MetricArg::Wasserstein => "wasserstein",
             };
             let mut out = serde_json::json!({
-                "distance": if d.is_finite() { serde_json::json!(d) } else { serde_json::json!("infinity") },
+                "distance": Number(d),
                 "metric": metric_name,
                 "dimension": dimension,
                 "essential": policy.to_string(),
@@ -249,117 +345,103 @@ fn run(cli: Cli) -> Result<()> {
             if metric_name == "wasserstein" {
                 out["p"] = serde_json::json!(p);
             }
+            let (ea, eb) = (da.essential_count(), db.essential_count());
             if d.is_infinite() {
-                eprintln!(
-                    "persistence: the diagrams have {} and {} essential points in dimension {dimension}; under --essential match that is an infinite distance",
-                    da.essential_count(),
-                    db.essential_count()
-                );
+                if policy == EssentialPolicy::Match && ea != eb {
+                    eprintln!(
+                        "persistence: the diagrams have {ea} and {eb} essential points in dimension {dimension}; under --essential match that is an infinite distance (exit status 3)"
+                    );
+                } else {
+                    eprintln!("persistence: the distance exceeds the largest f64 (exit status 3)");
+                }
             }
-            println!("{}", serde_json::to_string_pretty(&out)?);
-            Ok(())
+            write_to(None, |w| output::write_json(w, &out, pretty))?;
+            Ok(if d.is_infinite() { EXIT_INFINITE } else { 0 })
         }
     }
 }
 
-fn read_graph(path: &Path, vertices: Option<usize>) -> Result<WeightedGraph> {
-    if path.as_os_str() == "-" {
-        let mut text = String::new();
-        std::io::stdin()
-            .read_to_string(&mut text)
-            .context("reading standard input")?;
-        Ok(WeightedGraph::from_csv(
-            text.as_bytes(),
-            "<stdin>",
-            vertices,
-        )?)
-    } else {
-        let name = path.display().to_string();
-        let file = std::fs::File::open(path).with_context(|| format!("cannot open {name}"))?;
-        Ok(WeightedGraph::from_csv(
-            BufReader::new(file),
-            &name,
-            vertices,
-        )?)
-    }
-}
-
-fn diagram_output(
-    g: &WeightedGraph,
-    p: &Persistence,
-    o: &Options,
-    grid: Option<usize>,
-) -> DiagramOutput {
-    let dims = p.diagrams.len();
-    let betti_curve = grid.map(|k| {
-        let included = g.edges().iter().filter(|e| match o.order {
-            Order::Superlevel => e.weight >= o.floor,
-            Order::Sublevel => e.weight <= o.ceiling,
-        });
-        let start = match o.order {
-            Order::Superlevel => included.map(|e| e.weight).fold(p.end, f64::max),
-            Order::Sublevel => included.map(|e| e.weight).fold(p.end, f64::min),
-        };
-        let thresholds = linear_grid(start, p.end, k);
-        let sample = |d: usize| p.betti_curve(d).sample(&thresholds);
-        BettiGrid {
-            betti0: sample(0),
-            betti1: sample(1),
-            betti2: (dims > 2).then(|| sample(2)),
-            thresholds,
+/// Runs `write` on standard output, or on `path` atomically, through one buffer.
+fn write_to(
+    path: Option<&Path>,
+    write: impl FnOnce(&mut BufWriter<&mut dyn Write>) -> Result<()>,
+) -> Result<()> {
+    let write_into = |out: &mut dyn Write| -> Result<()> {
+        let mut buffered = BufWriter::with_capacity(1 << 20, out);
+        write(&mut buffered)?;
+        buffered.flush()?;
+        Ok(())
+    };
+    match path {
+        None => write_into(&mut std::io::stdout().lock()).context("writing standard output"),
+        Some(path) => {
+            let mut file = AtomicFile::create(path)?;
+            write_into(file.file()).with_context(|| format!("cannot write {}", path.display()))?;
+            file.commit()
         }
-    });
-    DiagramOutput {
-        order: p.order,
-        floor: (p.order == Order::Superlevel).then_some(o.floor),
-        ceiling: (p.order == Order::Sublevel).then_some(o.ceiling.is_finite().then_some(o.ceiling)),
-        end: p.end,
-        boundary: p.boundary,
-        vertices: p.vertices,
-        edges: p.edges,
-        excluded_edges: p.excluded_edges,
-        cut_edges: p.cut_edges,
-        triangles: o.triangles.then_some(p.triangles),
-        total_persistence: (0..dims).map(|d| p.total_persistence(d)).collect(),
-        diagrams: p.diagrams.clone(),
-        spanning: p.spanning.clone(),
-        betti_curve,
     }
 }
 
-fn read_diagram(path: &Path, dimension: usize) -> Result<(Diagram, f64)> {
+/// What `distance` needs of a diagram file; other keys (cycles, curves) are skipped.
+#[derive(Deserialize)]
+struct DiagramFile {
+    order: Order,
+    boundary: Boundary,
+    end: f64,
+    diagrams: Vec<PointsFile>,
+}
+
+#[derive(Deserialize)]
+struct PointsFile {
+    dimension: usize,
+    pairs: Vec<PointFile>,
+}
+
+#[derive(Deserialize)]
+struct PointFile {
+    birth: f64,
+    death: Option<f64>,
+}
+
+/// One dimension of a diagram file, with the file's order, boundary and end.
+struct ReadDiagram {
+    order: Order,
+    boundary: Boundary,
+    end: f64,
+    diagram: Diagram,
+}
+
+fn read_diagram(path: &Path, dimension: usize) -> Result<ReadDiagram> {
     let name = path.display().to_string();
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {name}"))?;
-    let out: DiagramOutput = serde_json::from_str(&text).with_context(|| {
+    let file = std::fs::File::open(path).with_context(|| format!("cannot read {name}"))?;
+    let mut text = Vec::new();
+    BufReader::new(file)
+        .read_to_end(&mut text)
+        .with_context(|| format!("cannot read {name}"))?;
+    let out: DiagramFile = serde_json::from_slice(&text).with_context(|| {
         format!("{name} is not a diagram file written by `persistence diagram`")
     })?;
     let Some(d) = out.diagrams.into_iter().find(|d| d.dimension == dimension) else {
         bail!("{name} has no diagram of dimension {dimension}");
     };
-    Ok((d, out.end))
+    Ok(ReadDiagram {
+        order: out.order,
+        boundary: out.boundary,
+        end: out.end,
+        diagram: Diagram {
+            dimension,
+            pairs: d
+                .pairs
+                .iter()
+                .map(|q| PersistencePair::new(q.birth, q.death))
+                .collect(),
+        },
+    })
 }
 
-fn close_at(d: &Diagram, end: f64) -> Diagram {
-    let mut d = d.clone();
+fn close_at(mut d: Diagram, end: f64) -> Diagram {
     for p in &mut d.pairs {
         p.death.get_or_insert(end);
     }
     d
-}
-
-fn write_output(path: Option<&Path>, json: &str) -> Result<()> {
-    match path {
-        None => {
-            let mut out = std::io::stdout().lock();
-            writeln!(out, "{json}")?;
-            Ok(())
-        }
-        Some(path) => {
-            // Write beside the target and rename, so a failure never leaves a partial file.
-            let tmp = path.with_extension("json.partial");
-            std::fs::write(&tmp, format!("{json}\n"))
-                .with_context(|| format!("cannot write {}", tmp.display()))?;
-            std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))
-        }
-    }
 }

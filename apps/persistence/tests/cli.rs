@@ -256,7 +256,12 @@ fn distances_between_written_diagrams() {
         .args(["--dimension", "1", "--essential", "match"])
         .output()
         .unwrap();
-    let v = json_of(&out);
+    assert_eq!(
+        out.status.code(),
+        Some(3),
+        "an infinite distance has its own status"
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["distance"], "infinity");
     assert!(String::from_utf8_lossy(&out.stderr).contains("1 and 0 essential points"));
     let v = json_of(
@@ -272,4 +277,352 @@ fn distances_between_written_diagrams() {
     let out = bin().arg("distance").arg(&ja).arg(&a).output().unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("is not a diagram file"));
+}
+
+/// Runs the binary under `sh` with shell limits first (`ulimit -v KB`, `ulimit -f BLOCKS`).
+fn limited(limits: &str, args: &[&str]) -> Output {
+    let mut script = format!("{limits}; exec \"$0\"");
+    for k in 1..=args.len() {
+        script.push_str(&format!(" \"${k}\""));
+    }
+    Command::new("sh")
+        .arg("-c")
+        .arg(script)
+        .arg(env!("CARGO_BIN_EXE_persistence"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn one_line_error(out: &Output, needle: &str) {
+    assert!(!out.status.success(), "should fail");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.lines().count(), 1, "one line, got {err}");
+    assert!(err.contains(needle), "expected `{needle}` in {err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn sparse_ids_cost_what_occurs_not_the_largest() {
+    // The old reader sized tables by the largest id: 24 GB for this one edge.
+    let sparse = write(
+        "sparse.csv",
+        "source,target,weight\n0,3000000000,1.0\n3000000000,9223372036854775807,2.0\n",
+    );
+    let path = sparse.to_str().unwrap();
+    let out = limited("ulimit -v 400000", &["diagram", path]);
+    let v = json_of(&out);
+    assert_eq!(v["vertices"], 3, "the ids that occur");
+    assert_eq!(v["total_persistence"], json!([2.0, 0.0]));
+    // --vertices declares ids 0..N without allocating them.
+    let out = limited(
+        "ulimit -v 400000",
+        &["diagram", path, "--vertices", "9223372036854775808"],
+    );
+    assert_eq!(json_of(&out)["vertices"], 9223372036854775808u64);
+    let out = bin()
+        .args(["diagram", path, "--vertices", "3000000000"])
+        .output()
+        .unwrap();
+    one_line_error(
+        &out,
+        "line 2: vertex id 3000000000 is not below --vertices 3000000000",
+    );
+    // Messages name vertices by their ids.
+    let twice = write(
+        "sparse-twice.csv",
+        "source,target,weight\n0,3000000000,1.0\n3000000000,0,2.0\n",
+    );
+    let out = bin().arg("diagram").arg(&twice).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("line 3: 3000000000-0 as on line 2"), "{err}");
+    let self_loop = write(
+        "sparse-loop.csv",
+        "source,target,weight\n5000000000,5000000000,1\n",
+    );
+    let out = bin().arg("diagram").arg(&self_loop).output().unwrap();
+    one_line_error(&out, "line 2: self-loop on vertex 5000000000");
+}
+
+#[test]
+fn absurd_requests_are_refused_before_reading() {
+    let path = write("absurd.csv", EXAMPLE);
+    let path = path.to_str().unwrap();
+    for (args, needle) in [
+        (
+            ["--vertices", "9223372036854775809"],
+            "--vertices 9223372036854775809",
+        ),
+        (["--vertices", "-3"], "--vertices -3"),
+        (
+            ["--betti-grid", "100000000000"],
+            "--betti-grid 100000000000",
+        ),
+    ] {
+        let out = limited(
+            "ulimit -v 400000",
+            &[&["diagram", path][..], &args[..]].concat(),
+        );
+        one_line_error(&out, needle);
+    }
+}
+
+#[test]
+fn bom_and_quoted_fields() {
+    let path = write(
+        "bom.csv",
+        "\u{feff}\"source\",\"target\",\"weight\"\r\n\"0\",\"1\",\"5.0\"\r\n2,3,\" 4.0\"\r\n1,2,2.0\r\n\"0\",2,1.5\r\n",
+    );
+    let v = json_of(&bin().arg("diagram").arg(&path).output().unwrap());
+    assert_eq!(v["total_persistence"], json!([7.0, 1.5]));
+    let bad = write(
+        "bom-bad.csv",
+        "\u{feff}source,target,weight\r\n\r\n0,1,\"x,y\"\r\n",
+    );
+    let out = bin().arg("diagram").arg(&bad).output().unwrap();
+    one_line_error(&out, "bom-bad.csv, line 3: unparsable weight `x,y`");
+}
+
+#[test]
+fn parallel_edges_counted_warned_and_handled_by_policy() {
+    // A path listed in both directions, then a triangle closed by row 4.
+    let text = "source,target,weight\n0,1,5\n1,0,4\n1,2,3\n2,1,3\n2,0,2\n";
+    let path = write("both-ways.csv", text);
+    let out = bin().arg("diagram").arg(&path).output().unwrap();
+    let v = json_of(&out);
+    assert_eq!(v["parallel_edges"], 2);
+    assert_eq!(v["parallel"], "keep");
+    assert_eq!(
+        v["total_persistence"][1], 9.0,
+        "keep: each copy closes a loop (4 + 3 + 2)"
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("2 parallel edge(s)") && err.contains("the first on line 3: 1-0 as on line 2"),
+        "{err}"
+    );
+    let out = bin()
+        .arg("diagram")
+        .arg(&path)
+        .args(["--parallel", "first", "--cycles"])
+        .output()
+        .unwrap();
+    let v = json_of(&out);
+    assert_eq!(v["parallel_edges"], 2);
+    assert_eq!(v["edges"], 3);
+    assert_eq!(
+        v["total_persistence"][1], 2.0,
+        "first: only the triangle's loop"
+    );
+    // Cycles name data rows of the input, the left-out rows 1 and 3 included in the count.
+    let cycle = &v["diagrams"][1]["pairs"][0]["cycle"];
+    let mut rows: Vec<u64> = cycle
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_u64().unwrap())
+        .collect();
+    assert_eq!(rows[0], 4, "starts with the birth edge");
+    rows.sort_unstable();
+    assert_eq!(rows, [0, 2, 4]);
+    let out = bin()
+        .arg("diagram")
+        .arg(&path)
+        .args(["--parallel", "error"])
+        .output()
+        .unwrap();
+    one_line_error(&out, "both-ways.csv, line 3: edge 1-0 repeats line 2");
+    // Periodic: the same shift up to reversal is parallel, another image is not.
+    let ring = "source,target,weight,shift_x\n0,1,3,1\n1,0,2,-1\n0,1,1,0\n";
+    let path = write("images.csv", ring);
+    let v = json_of(&bin().arg("diagram").arg(&path).output().unwrap());
+    assert_eq!(v["parallel_edges"], 1);
+}
+
+#[test]
+fn overflowing_total_persistence_is_infinity_not_null() {
+    let path = write(
+        "huge.csv",
+        "source,target,weight\n0,1,1.7e308\n1,2,-1.7e308\n",
+    );
+    let out = bin()
+        .arg("diagram")
+        .arg(&path)
+        .args(["--floor", "-inf", "--betti-grid", "3"])
+        .output()
+        .unwrap();
+    let v = json_of(&out);
+    assert_eq!(v["total_persistence"], json!(["infinity", 0.0]));
+    assert_eq!(v["floor"], Value::Null, "no floor");
+    assert_eq!(
+        v["betti_curve"]["thresholds"],
+        json!([1.7e308, 0.0, -1.7e308])
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("dimension 0 exceeds the largest f64"), "{err}");
+}
+
+#[test]
+fn negative_values_without_equals() {
+    let path = write(
+        "negative.csv",
+        "source,target,weight\n0,1,-0.5\n1,2,-2\n2,0,-3\n",
+    );
+    let v = json_of(
+        &bin()
+            .arg("diagram")
+            .arg(&path)
+            .args(["--floor", "-1"])
+            .output()
+            .unwrap(),
+    );
+    assert_eq!(v["floor"], -1.0);
+    assert_eq!(v["excluded_edges"], 2);
+    let v = json_of(
+        &bin()
+            .arg("diagram")
+            .arg(&path)
+            .args(["--floor", "-inf"])
+            .output()
+            .unwrap(),
+    );
+    assert_eq!(v["end"], -3.0);
+    assert_eq!(v["excluded_edges"], 0);
+    let v = json_of(
+        &bin()
+            .arg("diagram")
+            .arg(&path)
+            .args(["--order", "sublevel", "--ceiling", "-1"])
+            .output()
+            .unwrap(),
+    );
+    assert_eq!(v["ceiling"], -1.0);
+    assert_eq!(v["edges"], 2);
+}
+
+#[test]
+fn compact_and_pretty_json_agree() {
+    let path = write("pretty.csv", EXAMPLE);
+    let compact = bin().arg("diagram").arg(&path).output().unwrap();
+    let pretty = bin()
+        .arg("diagram")
+        .arg(&path)
+        .arg("--pretty")
+        .output()
+        .unwrap();
+    assert_eq!(String::from_utf8_lossy(&compact.stdout).lines().count(), 1);
+    assert!(String::from_utf8_lossy(&pretty.stdout).lines().count() > 10);
+    assert_eq!(json_of(&compact), json_of(&pretty));
+}
+
+fn leftovers(dir: &std::path::Path, stem: &str) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(stem))
+        .collect()
+}
+
+#[test]
+fn output_files_are_complete_or_absent() {
+    let bad = write("atomic-bad.csv", "source,target,weight\n0,1,1\n1,2,x\n");
+    let dir = bad.parent().unwrap().to_path_buf();
+    let target = dir.join("atomic-out.json");
+    let out = bin()
+        .arg("diagram")
+        .arg(&bad)
+        .arg("-o")
+        .arg(&target)
+        .output()
+        .unwrap();
+    one_line_error(&out, "line 3");
+    assert!(leftovers(&dir, "atomic-out").is_empty());
+    // A write that fails half-way (file size limit) leaves neither the target nor a part,
+    // and an earlier complete file stays as it was.
+    std::fs::write(&target, "{\"earlier\": true}\n").unwrap();
+    let good = write("atomic-good.csv", EXAMPLE);
+    let out = limited(
+        "trap '' XFSZ; ulimit -f 1",
+        &[
+            "diagram",
+            good.to_str().unwrap(),
+            "--betti-grid",
+            "100000",
+            "-o",
+            target.to_str().unwrap(),
+        ],
+    );
+    one_line_error(&out, "cannot write");
+    assert_eq!(
+        std::fs::read_to_string(&target).unwrap(),
+        "{\"earlier\": true}\n"
+    );
+    assert_eq!(leftovers(&dir, "atomic-out"), ["atomic-out.json"]);
+}
+
+#[test]
+fn distance_refuses_what_it_cannot_compare() {
+    let csv = write("dr.csv", EXAMPLE);
+    let ring = write(
+        "dr-ring.csv",
+        "source,target,weight,shift_x\n0,1,4,0\n1,2,3,0\n2,0,1,1\n",
+    );
+    let dir = csv.parent().unwrap();
+    let files = [
+        ("dr-super.json", &csv, &[][..]),
+        ("dr-sub.json", &csv, &["--order", "sublevel"][..]),
+        ("dr-periodic.json", &ring, &[][..]),
+        ("dr-open.json", &ring, &["--boundary", "open"][..]),
+    ];
+    for (name, input, extra) in files {
+        let out = bin()
+            .arg("diagram")
+            .arg(input)
+            .args(extra)
+            .arg("-o")
+            .arg(dir.join(name))
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let distance = |a: &str, b: &str, extra: &[&str]| {
+        bin()
+            .arg("distance")
+            .arg(dir.join(a))
+            .arg(dir.join(b))
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    one_line_error(
+        &distance("dr-super.json", "dr-sub.json", &[]),
+        "one filtration order",
+    );
+    one_line_error(
+        &distance("dr-periodic.json", "dr-open.json", &[]),
+        "one convention",
+    );
+    one_line_error(
+        &distance("dr-super.json", "dr-super.json", &["--p", "2"]),
+        "bottleneck distance has none",
+    );
+    let v = json_of(&distance(
+        "dr-super.json",
+        "dr-super.json",
+        &["--metric", "wasserstein", "--p", "2"],
+    ));
+    assert_eq!(v["distance"], 0.0);
+    one_line_error(
+        &distance(
+            "dr-super.json",
+            "dr-super.json",
+            &["--metric", "wasserstein", "--p", "-1"],
+        ),
+        "p = -1",
+    );
 }

@@ -1,0 +1,353 @@
+//! The edge CSV as a graph: sparse ids renumbered densely, line numbers kept for messages,
+//! parallel edges found (and, on request, left out or refused).
+//!
+//! Memory scales with the edges and the ids that occur, never with the largest id: ids below
+//! a bound proportional to the edge count are renumbered through a table, others through a
+//! hash map.
+
+use anyhow::{bail, Result};
+use graph_persistence::{Edge, EdgeReader, Order, WeightedGraph, MAX_VERTICES};
+use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+use std::io::Read;
+
+/// What to do with parallel edges (same endpoints and, periodic, the same shift up to
+/// reversal).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Parallel {
+    /// Keep every copy: each repeat closes a loop (a multigraph).
+    Keep,
+    /// Keep the copy that enters the filtration first; leave the others out.
+    First,
+    /// Refuse the input.
+    Error,
+}
+
+/// A graph read from CSV, with what the messages and the output need to name its parts.
+pub struct Input {
+    /// The graph on vertices `0..ids.len()`, numbered in order of first appearance.
+    pub graph: WeightedGraph,
+    /// Data row (0-based) of each edge of `graph`, when some rows were left out.
+    pub rows: Option<Vec<u32>>,
+    /// Edges that repeat an earlier-listed one.
+    pub parallel_edges: usize,
+    /// The first repeat, for messages.
+    pub first_parallel: Option<Repeat>,
+}
+
+/// A parallel edge as the messages name it: by lines and ids.
+#[derive(Clone, Copy, Debug)]
+pub struct Repeat {
+    /// Line of the repeat.
+    pub line: u64,
+    /// Line of the copy it repeats.
+    pub earlier_line: u64,
+    /// Its endpoints' ids.
+    pub ids: (u64, u64),
+}
+
+/// Line of every data row, stored as the rows where the numbering jumps (blank lines,
+/// multi-line quoted fields): nothing per row for a plain file.
+#[derive(Default)]
+struct Lines {
+    jumps: Vec<(usize, u64)>,
+}
+
+impl Lines {
+    fn push(&mut self, row: usize, line: u64) {
+        if self
+            .jumps
+            .last()
+            .is_none_or(|&(r, l)| l + (row - r) as u64 != line)
+        {
+            self.jumps.push((row, line));
+        }
+    }
+
+    fn line(&self, row: usize) -> u64 {
+        let k = self.jumps.partition_point(|&(r, _)| r <= row);
+        let (r, l) = self.jumps[k.saturating_sub(1)];
+        l + (row - r) as u64
+    }
+}
+
+/// SplitMix64's finaliser: ids from a database are often multiples of a stride, so every bit
+/// of the id must reach the low bits the table indexes by.
+#[derive(Default)]
+struct IdHasher(u64);
+
+impl Hasher for IdHasher {
+    fn finish(&self) -> u64 {
+        let mut z = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 << 8) | b as u64;
+        }
+    }
+
+    fn write_u64(&mut self, x: u64) {
+        self.0 = x;
+    }
+}
+
+/// Reads the edge list. `vertices` declares the vertex set `0..N` (ids must be below it);
+/// `order` decides which copy of a parallel edge enters first.
+pub fn read<R: Read>(
+    reader: R,
+    name: &str,
+    vertices: Option<u64>,
+    parallel: Parallel,
+    order: Order,
+) -> Result<Input> {
+    let mut reader = EdgeReader::new(reader, name)?;
+    let mut edges: Vec<Edge> = Vec::new();
+    let mut lines = Lines::default();
+    let mut max_id = 0u64;
+    while let Some(row) = reader.next_row()? {
+        let top = row.source.max(row.target);
+        if let Some(n) = vertices {
+            if top >= n {
+                bail!(
+                    "{name}, line {}: vertex id {top} is not below --vertices {n}",
+                    row.line
+                );
+            }
+        }
+        if edges.len() == MAX_VERTICES {
+            bail!(
+                "{name}, line {}: more than {MAX_VERTICES} edges, the most a graph can index",
+                row.line
+            );
+        }
+        let (Ok(u), Ok(v)) = (usize::try_from(row.source), usize::try_from(row.target)) else {
+            bail!(
+                "{name}, line {}: vertex id {top} does not fit this platform's usize",
+                row.line
+            );
+        };
+        max_id = max_id.max(top);
+        lines.push(edges.len(), row.line);
+        edges.push(Edge::new(u, v, row.weight).with_shift(row.shift));
+    }
+    let shift_dim = reader.shift_dim();
+    let ids = renumber(&mut edges, max_id);
+    let found = find_parallel(&edges, ids.len(), order);
+    let first = found.first.map(|(row, earlier)| Repeat {
+        line: lines.line(row),
+        earlier_line: lines.line(earlier),
+        ids: (ids[edges[row].u], ids[edges[row].v]),
+    });
+    if let (Parallel::Error, Some(r)) = (parallel, first) {
+        bail!(
+            "{name}, line {}: edge {}-{} repeats line {} (--parallel error refuses parallel edges)",
+            r.line,
+            r.ids.0,
+            r.ids.1,
+            r.earlier_line
+        );
+    }
+    let mut rows = None;
+    if parallel == Parallel::First && !found.later.is_empty() {
+        let mut drop = found.later;
+        drop.sort_unstable();
+        let mut kept = Vec::with_capacity(edges.len() - drop.len());
+        let mut next = drop.iter().peekable();
+        let mut row = 0u32;
+        edges.retain(|_| {
+            let this = row;
+            row += 1;
+            if next.peek() == Some(&&this) {
+                next.next();
+                false
+            } else {
+                kept.push(this);
+                true
+            }
+        });
+        rows = Some(kept);
+    }
+    let n = ids.len();
+    let graph = if shift_dim == 0 {
+        WeightedGraph::new(n, edges)?
+    } else {
+        WeightedGraph::periodic(n, edges, shift_dim)?
+    };
+    // The ids only ever named vertices in messages: the JSON names edges by data rows.
+    drop(ids);
+    Ok(Input {
+        graph,
+        rows,
+        parallel_edges: found.count,
+        first_parallel: first,
+    })
+}
+
+/// Renumbers the raw ids in `edges` as `0..`, in order of first appearance; returns the ids.
+fn renumber(edges: &mut [Edge], max_id: u64) -> Vec<u64> {
+    let mut ids: Vec<u64> = Vec::new();
+    // A table costs 4 bytes per id up to the largest: used while that is at most 8 per edge.
+    let table_len = 2 * edges.len() as u64 + 65_536;
+    if max_id < table_len {
+        let mut table = vec![u32::MAX; max_id as usize + 1];
+        let mut index = |id: usize| {
+            let slot = &mut table[id];
+            if *slot == u32::MAX {
+                *slot = ids.len() as u32;
+                ids.push(id as u64);
+            }
+            *slot as usize
+        };
+        for e in edges.iter_mut() {
+            e.u = index(e.u);
+            e.v = index(e.v);
+        }
+    } else {
+        let mut map: HashMap<u64, u32, BuildHasherDefault<IdHasher>> = HashMap::default();
+        let mut index = |id: usize| {
+            *map.entry(id as u64).or_insert_with(|| {
+                ids.push(id as u64);
+                (ids.len() - 1) as u32
+            }) as usize
+        };
+        for e in edges.iter_mut() {
+            e.u = index(e.u);
+            e.v = index(e.v);
+        }
+    }
+    ids.shrink_to_fit();
+    ids
+}
+
+/// Parallel edges of a graph on `n` dense vertices.
+struct Found {
+    /// Edges repeating an earlier-listed one.
+    count: usize,
+    /// The first repeat in row order, and the earliest row it repeats.
+    first: Option<(usize, usize)>,
+    /// Every copy but the one entering the filtration first (input order breaks ties).
+    later: Vec<u32>,
+}
+
+/// Groups the edges by their smaller endpoint (a counting sort, linear), then sorts each
+/// group, which is small, by the other endpoint and the shift seen from the smaller end.
+fn find_parallel(edges: &[Edge], n: usize, order: Order) -> Found {
+    let mut start = vec![0u32; n + 1];
+    for e in edges {
+        start[e.u.min(e.v) + 1] += 1;
+    }
+    for x in 0..n {
+        start[x + 1] += start[x];
+    }
+    let mut fill = start.clone();
+    let mut by_low = vec![0u32; edges.len()];
+    for (k, e) in edges.iter().enumerate() {
+        let x = e.u.min(e.v);
+        by_low[fill[x] as usize] = k as u32;
+        fill[x] += 1;
+    }
+    drop(fill);
+    let key = |k: u32| {
+        let e = &edges[k as usize];
+        let s = if e.u < e.v {
+            e.shift
+        } else {
+            [-e.shift[0], -e.shift[1], -e.shift[2]]
+        };
+        (e.u.max(e.v), s)
+    };
+    let sign = match order {
+        Order::Superlevel => -1.0,
+        Order::Sublevel => 1.0,
+    };
+    let mut found = Found {
+        count: 0,
+        first: None,
+        later: Vec::new(),
+    };
+    for x in 0..n {
+        let group = &mut by_low[start[x] as usize..start[x + 1] as usize];
+        if group.len() < 2 {
+            continue;
+        }
+        group.sort_unstable_by_key(|&k| (key(k), k));
+        for run in group.chunk_by(|&a, &b| key(a) == key(b)) {
+            if run.len() < 2 {
+                continue;
+            }
+            found.count += run.len() - 1;
+            let (earliest, repeat) = (run[0] as usize, run[1] as usize);
+            if found.first.is_none_or(|(r, _)| repeat < r) {
+                found.first = Some((repeat, earliest));
+            }
+            let enters = |&&k: &&u32| {
+                let w = sign * edges[k as usize].weight;
+                (w, k)
+            };
+            let keep = *run
+                .iter()
+                .min_by(|a, b| {
+                    let (ka, kb) = (enters(a), enters(b));
+                    ka.0.total_cmp(&kb.0).then(ka.1.cmp(&kb.1))
+                })
+                .expect("a run has copies");
+            found.later.extend(run.iter().filter(|&&k| k != keep));
+        }
+    }
+    found
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_table_follows_jumps() {
+        let mut l = Lines::default();
+        for (row, line) in [(0, 2), (1, 3), (2, 5), (3, 6), (4, 9)] {
+            l.push(row, line);
+        }
+        assert_eq!(l.jumps.len(), 3);
+        let lines: Vec<u64> = (0..5).map(|r| l.line(r)).collect();
+        assert_eq!(lines, [2, 3, 5, 6, 9]);
+    }
+
+    #[test]
+    fn sparse_ids_through_the_map_and_dense_through_the_table() {
+        let mut sparse = vec![
+            Edge::new(7, 3_000_000_000, 1.0),
+            Edge::new(3_000_000_000, 9, 1.0),
+        ];
+        assert_eq!(renumber(&mut sparse, 3_000_000_000), [7, 3_000_000_000, 9]);
+        assert_eq!((sparse[1].u, sparse[1].v), (1, 2));
+        let mut dense = vec![Edge::new(4, 2, 1.0), Edge::new(2, 0, 1.0)];
+        assert_eq!(renumber(&mut dense, 4), [4, 2, 0]);
+        assert_eq!((dense[1].u, dense[1].v), (1, 2));
+    }
+
+    #[test]
+    fn parallel_edges_up_to_reversal_and_shift() {
+        let edges = [
+            Edge::new(0, 1, 1.0),
+            Edge::new(1, 0, 3.0),                        // repeats 0 reversed
+            Edge::new(0, 1, 2.0).with_shift([1, 0, 0]),  // another image: not parallel
+            Edge::new(1, 0, 2.0).with_shift([-1, 0, 0]), // repeats 2 reversed
+            Edge::new(1, 2, 1.0),
+        ];
+        let f = find_parallel(&edges, 3, Order::Superlevel);
+        assert_eq!(f.count, 2);
+        assert_eq!(f.first, Some((1, 0)));
+        let mut later = f.later.clone();
+        later.sort_unstable();
+        assert_eq!(later, [0, 3], "the heavier copy enters first; ties by row");
+        let f = find_parallel(&edges, 3, Order::Sublevel);
+        let mut later = f.later;
+        later.sort_unstable();
+        assert_eq!(later, [1, 3]);
+    }
+}
