@@ -73,13 +73,8 @@ impl<R: Read> Read for Newlines<R> {
             }
         }
         let base = self.offset;
-        self.pending.extend(
-            buf[..n]
-                .iter()
-                .enumerate()
-                .filter(|&(_, &b)| b == b'\n')
-                .map(|(i, _)| base + i as u64),
-        );
+        self.pending
+            .extend(memchr::memchr_iter(b'\n', &buf[..n]).map(|i| base + i as u64));
         self.offset += n as u64;
         Ok(n)
     }

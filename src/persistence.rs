@@ -746,12 +746,28 @@ struct Forest {
 
 impl Forest {
     fn new(n: usize, edges: &[crate::graph::Edge], tree_edges: &[u32]) -> Self {
-        let mut adjacency: Vec<Vec<(u32, u32)>> = vec![Vec::new(); n];
+        // Adjacency of the forest in one array (CSR): a vector per vertex would cost more
+        // than the forest itself on millions of vertices. A tree's paths do not depend on it.
+        let mut start = vec![0u32; n + 1];
         for &k in tree_edges {
             let e = &edges[k as usize];
-            adjacency[e.u].push((e.v as u32, k));
-            adjacency[e.v].push((e.u as u32, k));
+            start[e.u + 1] += 1;
+            start[e.v + 1] += 1;
         }
+        for x in 0..n {
+            start[x + 1] += start[x];
+        }
+        let mut fill = start.clone();
+        let mut neighbours = vec![(0u32, 0u32); 2 * tree_edges.len()];
+        for &k in tree_edges {
+            let e = &edges[k as usize];
+            for (a, b) in [(e.u, e.v), (e.v, e.u)] {
+                neighbours[fill[a] as usize] = (b as u32, k);
+                fill[a] += 1;
+            }
+        }
+        drop(fill);
+        let adjacency = |x: usize| &neighbours[start[x] as usize..start[x + 1] as usize];
         let mut parent = vec![u32::MAX; n];
         let mut parent_edge = vec![u32::MAX; n];
         let mut depth = vec![0u32; n];
@@ -764,7 +780,7 @@ impl Forest {
             seen[root] = true;
             stack.push(root);
             while let Some(x) = stack.pop() {
-                for &(y, k) in &adjacency[x] {
+                for &(y, k) in adjacency(x) {
                     let y = y as usize;
                     if !seen[y] {
                         seen[y] = true;

@@ -234,8 +234,9 @@ struct Found {
     later: Vec<u32>,
 }
 
-/// Groups the edges by their smaller endpoint (a counting sort, linear), then sorts each
-/// group, which is small, by the other endpoint and the shift seen from the smaller end.
+/// Groups the edges by their smaller endpoint (a counting sort, linear), each entry packed as
+/// `(larger endpoint, row)` so that a group sorts without looking at the edges; only rows that
+/// share both endpoints are then compared by shift (seen from the smaller end).
 fn find_parallel(edges: &[Edge], n: usize, order: Order) -> Found {
     let mut start = vec![0u32; n + 1];
     for e in edges {
@@ -245,21 +246,20 @@ fn find_parallel(edges: &[Edge], n: usize, order: Order) -> Found {
         start[x + 1] += start[x];
     }
     let mut fill = start.clone();
-    let mut by_low = vec![0u32; edges.len()];
+    let mut by_low = vec![0u64; edges.len()];
     for (k, e) in edges.iter().enumerate() {
         let x = e.u.min(e.v);
-        by_low[fill[x] as usize] = k as u32;
+        by_low[fill[x] as usize] = ((e.u.max(e.v) as u64) << 32) | k as u64;
         fill[x] += 1;
     }
     drop(fill);
-    let key = |k: u32| {
+    let shift = |k: u32| {
         let e = &edges[k as usize];
-        let s = if e.u < e.v {
+        if e.u < e.v {
             e.shift
         } else {
             [-e.shift[0], -e.shift[1], -e.shift[2]]
-        };
-        (e.u.max(e.v), s)
+        }
     };
     let sign = match order {
         Order::Superlevel => -1.0,
@@ -270,33 +270,40 @@ fn find_parallel(edges: &[Edge], n: usize, order: Order) -> Found {
         first: None,
         later: Vec::new(),
     };
+    let mut run: Vec<u32> = Vec::new();
     for x in 0..n {
         let group = &mut by_low[start[x] as usize..start[x + 1] as usize];
         if group.len() < 2 {
             continue;
         }
-        group.sort_unstable_by_key(|&k| (key(k), k));
-        for run in group.chunk_by(|&a, &b| key(a) == key(b)) {
-            if run.len() < 2 {
+        group.sort_unstable();
+        for same_ends in group.chunk_by(|a, b| a >> 32 == b >> 32) {
+            if same_ends.len() < 2 {
                 continue;
             }
-            found.count += run.len() - 1;
-            let (earliest, repeat) = (run[0] as usize, run[1] as usize);
-            if found.first.is_none_or(|(r, _)| repeat < r) {
-                found.first = Some((repeat, earliest));
+            // Rows in input order; sorted by shift (stable), copies of one edge are adjacent.
+            run.clear();
+            run.extend(same_ends.iter().map(|&p| p as u32));
+            run.sort_by_key(|&k| shift(k));
+            for copies in run.chunk_by(|&a, &b| shift(a) == shift(b)) {
+                if copies.len() < 2 {
+                    continue;
+                }
+                found.count += copies.len() - 1;
+                let (earliest, repeat) = (copies[0] as usize, copies[1] as usize);
+                if found.first.is_none_or(|(r, _)| repeat < r) {
+                    found.first = Some((repeat, earliest));
+                }
+                // The filtration takes keys sign·w in ascending order, ties by row.
+                let keep = *copies
+                    .iter()
+                    .min_by(|&&a, &&b| {
+                        let (wa, wb) = (edges[a as usize].weight, edges[b as usize].weight);
+                        (sign * wa).total_cmp(&(sign * wb)).then(a.cmp(&b))
+                    })
+                    .expect("a run has copies");
+                found.later.extend(copies.iter().filter(|&&k| k != keep));
             }
-            let enters = |&&k: &&u32| {
-                let w = sign * edges[k as usize].weight;
-                (w, k)
-            };
-            let keep = *run
-                .iter()
-                .min_by(|a, b| {
-                    let (ka, kb) = (enters(a), enters(b));
-                    ka.0.total_cmp(&kb.0).then(ka.1.cmp(&kb.1))
-                })
-                .expect("a run has copies");
-            found.later.extend(run.iter().filter(|&&k| k != keep));
         }
     }
     found

@@ -12,7 +12,7 @@ use graph_persistence::{
 use input::Parallel;
 use output::{AtomicFile, BettiGrid, Number, Report};
 use serde::Deserialize;
-use std::io::{BufReader, BufWriter, Read, Write};
+use std::io::{BufReader, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 /// Exit status of `distance` when the distance is infinite (the JSON is still written).
@@ -414,11 +414,9 @@ struct ReadDiagram {
 fn read_diagram(path: &Path, dimension: usize) -> Result<ReadDiagram> {
     let name = path.display().to_string();
     let file = std::fs::File::open(path).with_context(|| format!("cannot read {name}"))?;
-    let mut text = Vec::new();
-    BufReader::new(file)
-        .read_to_end(&mut text)
-        .with_context(|| format!("cannot read {name}"))?;
-    let out: DiagramFile = serde_json::from_slice(&text).with_context(|| {
+    // Streamed: a file with cycles can be gigabytes, and only the points are kept.
+    let reader = BufReader::with_capacity(1 << 20, file);
+    let out: DiagramFile = serde_json::from_reader(reader).with_context(|| {
         format!("{name} is not a diagram file written by `persistence diagram`")
     })?;
     let Some(d) = out.diagrams.into_iter().find(|d| d.dimension == dimension) else {
