@@ -6,7 +6,7 @@
 mod workloads;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use graph_persistence::{persistence, persistence_batch, Boundary, Options};
+use graph_persistence::{persistence, persistence_batch, Boundary, EdgeReader, Options};
 use std::hint::black_box;
 
 fn random_graphs(c: &mut Criterion) {
@@ -82,5 +82,32 @@ fn batch(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, random_graphs, contact_like, batch);
+/// Reading the edge CSV (what the command line does before the filtration), against the
+/// persistence of the same graph in the same run.
+fn csv_read(c: &mut Criterion) {
+    let mut group = c.benchmark_group("csv_1e6");
+    group.sample_size(10);
+    let g = workloads::random_graph(500_000, 1_000_000, 1);
+    let mut text = String::from("source,target,weight\n");
+    for e in g.edges() {
+        text.push_str(&format!("{},{},{}\n", e.u, e.v, e.weight));
+    }
+    group.throughput(Throughput::Elements(g.edges().len() as u64));
+    group.bench_function("read_rows", |b| {
+        b.iter(|| {
+            let mut r = EdgeReader::new(black_box(text.as_bytes()), "bench").unwrap();
+            let mut sum = 0.0;
+            while let Some(row) = r.next_row().unwrap() {
+                sum += row.weight;
+            }
+            sum
+        })
+    });
+    group.bench_function("persistence", |b| {
+        b.iter(|| persistence(black_box(&g), &Options::default()).unwrap())
+    });
+    group.finish();
+}
+
+criterion_group!(benches, random_graphs, contact_like, batch, csv_read);
 criterion_main!(benches);

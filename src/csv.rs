@@ -275,9 +275,8 @@ impl<R: Read> EdgeReader<R> {
         };
         let [cs, ct, cw] = self.columns;
         let (source, target) = (id(cs)?, id(ct)?);
-        let weight: f64 = std::str::from_utf8(trim(&r[cw]))
+        let weight: f64 = fast_float2::parse(trim(&r[cw]))
             .ok()
-            .and_then(|s| s.parse().ok())
             .ok_or_else(|| self.error(line, format!("unparsable weight `{}`", text(cw))))?;
         if !weight.is_finite() {
             return Err(self.error(
