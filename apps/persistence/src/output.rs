@@ -249,7 +249,7 @@ impl AtomicFile {
             .write(true)
             .create_new(true)
             .open(&temp)
-            .with_context(|| format!("cannot write {}", temp.display()))?;
+            .with_context(|| format!("cannot write {}", target.display()))?;
         Ok(AtomicFile {
             target: target.to_path_buf(),
             temp,

@@ -461,6 +461,25 @@ fn overflowing_total_persistence_is_infinity_not_null() {
     );
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("dimension 0 exceeds the largest f64"), "{err}");
+    // Such a file is still a diagram file.
+    let json = path.with_extension("json");
+    let out = bin()
+        .arg("diagram")
+        .arg(&path)
+        .args(["--floor", "-inf", "-o"])
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let v = json_of(
+        &bin()
+            .arg("distance")
+            .arg(&json)
+            .arg(&json)
+            .output()
+            .unwrap(),
+    );
+    assert_eq!(v["distance"], 0.0);
 }
 
 #[test]
