@@ -405,7 +405,8 @@ fn compute<'g>(
         }
     }
 
-    let mut uf = UnionFind::try_new(&births, periodic).ok_or_else(|| too_large(28))?;
+    let mut uf = UnionFind::try_new(&births, periodic)
+        .ok_or_else(|| too_large(if periodic { 28 } else { 16 }))?;
     let to_value = |key: f64| sign * key;
     let keep = |b: f64, d: Option<f64>| options.keep_zero || d != Some(b);
     // Dimension 0 in filtration order of deaths; the essential classes are appended below.

@@ -7,7 +7,7 @@
 
 use anyhow::{bail, Result};
 use graph_persistence::{Edge, EdgeReader, Order, WeightedGraph, MAX_VERTICES};
-use std::collections::HashMap;
+use std::collections::hash_map::{Entry, HashMap};
 use std::hash::{BuildHasherDefault, Hasher};
 use std::io::Read;
 
@@ -136,7 +136,9 @@ pub fn read<R: Read>(
         edges.push(Edge::new(u, v, row.weight).with_shift(row.shift));
     }
     let shift_dim = reader.shift_dim();
-    let ids = renumber(&mut edges, max_id);
+    let Some(ids) = renumber(&mut edges, max_id) else {
+        bail!("{name}: more than {MAX_VERTICES} distinct vertex ids, the most a graph can index");
+    };
     let found = find_parallel(&edges, ids.len(), order);
     let first = found.first.map(|(row, earlier)| Repeat {
         line: lines.line(row),
@@ -154,10 +156,10 @@ pub fn read<R: Read>(
     }
     let mut rows = None;
     if parallel == Parallel::First && !found.later.is_empty() {
-        let mut drop = found.later;
-        drop.sort_unstable();
-        let mut kept = Vec::with_capacity(edges.len() - drop.len());
-        let mut next = drop.iter().peekable();
+        let mut left_out = found.later;
+        left_out.sort_unstable();
+        let mut kept = Vec::with_capacity(edges.len() - left_out.len());
+        let mut next = left_out.iter().peekable();
         let mut row = 0u32;
         edges.retain(|_| {
             let this = row;
@@ -188,40 +190,44 @@ pub fn read<R: Read>(
     })
 }
 
-/// Renumbers the raw ids in `edges` as `0..`, in order of first appearance; returns the ids.
-fn renumber(edges: &mut [Edge], max_id: u64) -> Vec<u64> {
+/// Renumbers the raw ids in `edges` as `0..`, in order of first appearance; returns the ids,
+/// or `None` when there are more than a graph can index.
+fn renumber(edges: &mut [Edge], max_id: u64) -> Option<Vec<u64>> {
     let mut ids: Vec<u64> = Vec::new();
+    // Index u32::MAX stays free: the table's mark of an id not seen yet.
+    let fresh = |ids: &mut Vec<u64>, id: usize| {
+        (ids.len() < MAX_VERTICES).then(|| {
+            ids.push(id as u64);
+            (ids.len() - 1) as u32
+        })
+    };
     // A table costs 4 bytes per id up to the largest: used while that is at most 8 per edge.
     let table_len = 2 * edges.len() as u64 + 65_536;
     if max_id < table_len {
         let mut table = vec![u32::MAX; max_id as usize + 1];
-        let mut index = |id: usize| {
-            let slot = &mut table[id];
-            if *slot == u32::MAX {
-                *slot = ids.len() as u32;
-                ids.push(id as u64);
-            }
-            *slot as usize
-        };
         for e in edges.iter_mut() {
-            e.u = index(e.u);
-            e.v = index(e.v);
+            for end in [&mut e.u, &mut e.v] {
+                let slot = &mut table[*end];
+                if *slot == u32::MAX {
+                    *slot = fresh(&mut ids, *end)?;
+                }
+                *end = *slot as usize;
+            }
         }
     } else {
         let mut map: HashMap<u64, u32, BuildHasherDefault<IdHasher>> = HashMap::default();
-        let mut index = |id: usize| {
-            *map.entry(id as u64).or_insert_with(|| {
-                ids.push(id as u64);
-                (ids.len() - 1) as u32
-            }) as usize
-        };
         for e in edges.iter_mut() {
-            e.u = index(e.u);
-            e.v = index(e.v);
+            for end in [&mut e.u, &mut e.v] {
+                let index = match map.entry(*end as u64) {
+                    Entry::Occupied(o) => *o.get(),
+                    Entry::Vacant(v) => *v.insert(fresh(&mut ids, *end)?),
+                };
+                *end = index as usize;
+            }
         }
     }
     ids.shrink_to_fit();
-    ids
+    Some(ids)
 }
 
 /// Parallel edges of a graph on `n` dense vertices.
@@ -330,10 +336,13 @@ mod tests {
             Edge::new(7, 3_000_000_000, 1.0),
             Edge::new(3_000_000_000, 9, 1.0),
         ];
-        assert_eq!(renumber(&mut sparse, 3_000_000_000), [7, 3_000_000_000, 9]);
+        assert_eq!(
+            renumber(&mut sparse, 3_000_000_000).unwrap(),
+            [7, 3_000_000_000, 9]
+        );
         assert_eq!((sparse[1].u, sparse[1].v), (1, 2));
         let mut dense = vec![Edge::new(4, 2, 1.0), Edge::new(2, 0, 1.0)];
-        assert_eq!(renumber(&mut dense, 4), [4, 2, 0]);
+        assert_eq!(renumber(&mut dense, 4).unwrap(), [4, 2, 0]);
         assert_eq!((dense[1].u, dense[1].v), (1, 2));
     }
 
