@@ -1,7 +1,7 @@
 //! The one place where a suspension [`Frame`] becomes a library [`WeightedGraph`].
 //!
 //! The network is the set of **frictional contacts** (sticking or sliding), each weighted by its
-//! normalised normal contact force `F = fn_total / frame.stress` (PHYSICS.md: `F = f_n/(σ̃ a²)`
+//! normalised normal contact force `F = fn_total / frame.stress` (the model: `F = f_n/(σ̃ a²)`
 //! with a = 1 and f_n in units of the critical load F0; `frame.stress` is the imposed σ̃ under
 //! stress control, the measured shear stress under rate control). Each edge carries the frame's
 //! lattice shift of `j` seen from `i`, and the graph is built on the `dim`-torus, so the same

@@ -8,7 +8,7 @@ use std::path::Path;
 use crate::error::SimError;
 use crate::sparse_hydro::SolverMethod;
 
-/// Hydrodynamic model ("model only what a scene requires"; PHYSICS.md).
+/// Hydrodynamic model ("model only what a scene requires"; apps/suspension/docs/model.md).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Fidelity {
@@ -129,7 +129,7 @@ pub struct Config {
     pub solve_all_dofs: bool,
     /// Adds each sphere's own stresslet in the imposed strain, `(20/3)π η0 a³ E∞` (Einstein:
     /// η_r → 1 + 2.5φ in the dilute limit). Off by default: the reference simulator LF_DEM
-    /// leaves it out (its stress is contacts + pair stresslets + solvent, PHYSICS.md), and
+    /// leaves it out (its stress is contacts + pair stresslets + solvent, apps/suspension/docs/model.md), and
     /// with it on η_r sits 2.5φ (3D) or (10/3) Σπa³/A (2D, 3.1 at φ_A = 0.78) above LF_DEM's on
     /// the same configuration (tests/lfdem_model.rs).
     pub one_body_stresslet: bool,

@@ -1,5 +1,5 @@
 //! Contacts: Cundall–Strack normal and tangential springs scaled by the mean radius, Coulomb
-//! friction with the Critical Load Model, and the contact dashpot (PHYSICS.md, "Contact").
+//! friction with the Critical Load Model, and the contact dashpot (apps/suspension/docs/model.md, contacts).
 //!
 //! Sign conventions: `n` is the unit vector from i to (the image of) j, `r = |r| n` the
 //! centre separation; every force stored here is the force **on i** (j gets the opposite).

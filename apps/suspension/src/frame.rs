@@ -44,7 +44,7 @@ pub struct Interaction {
     pub fn_spring: f64,
     /// Magnitude of the tangential contact force.
     pub ft: f64,
-    /// Integer lattice shift of the image of `j` seen from `i` (DESIGN.md's convention;
+    /// Integer lattice shift of the image of `j` seen from `i` (the convention of apps/DESIGN.md;
     /// `shift[2] = 0` in 2D).
     pub shift: [i32; 3],
 }

@@ -33,7 +33,7 @@
 //! (string: `lubrication`, `frictionless` or `frictional`), `sliding` (bool), `fn_total` (f64,
 //! normal contact force spring + dashpot, F0 units, positive repulsive), `fn_spring` (f64),
 //! `ft` (f64, |tangential contact force|), `sx`, `sy`, `sz` (i32, lattice shift of j's image
-//! seen from i, DESIGN.md's convention).
+//! seen from i, the convention of apps/DESIGN.md).
 //!
 //! Every file carries key–value metadata: `suspension.format` (`1`), `suspension.first_frame`,
 //! `suspension.frames`, `suspension.table`, and the units and force normalisation in words.

@@ -1,7 +1,7 @@
 //! The suspension simulator: bidisperse frictional spheres (2D monolayer or 3D) under
 //! stress- or rate-controlled Lees–Edwards shear, inertialess, with Cundall–Strack contacts,
 //! Coulomb friction with the Critical Load Model and contact dashpots. The model is
-//! `shared/PHYSICS.md`; this crate implements its three fidelity levels behind
+//! `apps/suspension/docs/model.md`; this crate implements its three fidelity levels behind
 //! [`hydro::ResistanceSolver`]: `drag` (one-body Stokes drag, [`hydro::DragSolver`]), `normal`
 //! (+ squeeze lubrication) and `full` (+ shear and rotation lubrication; the default), the
 //! last two through the sparse Cholesky solve of [`sparse_hydro`].

@@ -1,7 +1,7 @@
 //! Near-field hydrodynamics of a pair of spheres: the leading singular terms of the two-sphere
 //! resistance functions (Jeffrey & Onishi, J. Fluid Mech. 139, 1984; Jeffrey, Phys. Fluids A 4,
 //! 1992; Kim & Karrila, *Microhydrodynamics*, ch. 11; the corrected forms of Townsend,
-//! arXiv:1802.08226), regularised as in `shared/PHYSICS.md`.
+//! arXiv:1802.08226), regularised as in `apps/suspension/docs/model.md`.
 //!
 //! Everything here is a pure function of plain `nalgebra` types, so that any step loop (2D or 3D)
 //! can use it; [`crate::sparse_solve`] assembles the blocks into the global matrix.
@@ -26,10 +26,10 @@
 
 use nalgebra::{Matrix3, Matrix6, SMatrix, Vector3};
 
-/// The regularisation of the reduced gap in the singular factors (PHYSICS.md: δ = 10⁻³).
+/// The regularisation of the reduced gap in the singular factors (the model: δ = 10⁻³).
 pub const DEFAULT_DELTA: f64 = 1e-3;
 
-/// Pairs with reduced gap below this lubricate (PHYSICS.md default ξ_max = 0.5).
+/// Pairs with reduced gap below this lubricate (the model's default ξ_max = 0.5).
 pub const DEFAULT_XI_MAX: f64 = 0.5;
 
 /// Which near-field modes a pair carries: the `normal` and `full` fidelity levels.
@@ -362,7 +362,7 @@ pub fn pair_resistance_delta(
     )
 }
 
-/// The resistance of an overlapping pair (ξ ≤ 0): PHYSICS.md's contact dashpot, which keeps the
+/// The resistance of an overlapping pair (ξ ≤ 0): the model's contact dashpot, which keeps the
 /// lubrication tensor structure and resists the **total** relative velocity (affine part
 /// included; its stress counts as contact stress).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -24,7 +24,7 @@ const EXIT_HELP: &str = "Exit status of `run` and `resume`: 0 finished (end stra
     name = "suspension",
     version,
     about = "2D/3D dense frictional suspensions under \
-    stress- or rate-controlled Lees-Edwards shear (model: PHYSICS.md)",
+    stress- or rate-controlled Lees-Edwards shear (model: apps/suspension/docs/model.md)",
     after_help = EXIT_HELP
 )]
 struct Cli {

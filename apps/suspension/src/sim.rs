@@ -9,7 +9,7 @@
 //! Fidelity levels: at `drag` the solve sees one-body drag and the contact dashpots only
 //! ([`DragSolver`]). At `normal` and `full` every pair with reduced gap `0 ≤ ξ < ξ_max` also
 //! lubricates (`X^A`; plus `Y^A, Y^B, Y^C` at `full`), the contact dashpots take the
-//! lubrication tensor structure (PHYSICS.md), and the sparse solver of
+//! lubrication tensor structure (apps/suspension/docs/model.md), and the sparse solver of
 //! [`crate::sparse_hydro`] factorises the matrix once per step for both right-hand sides.
 
 use crate::config::{Config, Control, Fidelity};

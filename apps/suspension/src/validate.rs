@@ -1,4 +1,4 @@
-//! `suspension validate`: flow curves against the literature (PHYSICS.md, "What to reproduce").
+//! `suspension validate`: flow curves against the literature (the targets of apps/suspension/docs/model.md).
 //!
 //! Runs a grid of state points `(dim, φ, σ̃)`, each into its own run directory under
 //! `OUT/runs/` (a finished point is kept and only re-summarised, an interrupted one resumed:

@@ -235,7 +235,7 @@ fn lubrication_and_contact_forces_reproduce_lfdem_from_its_velocities() {
 
 #[test]
 fn the_check_tells_the_sample_relaxation_time_from_the_default_one() {
-    // PHYSICS.md's t_r = 10⁻³ makes the normal dashpot 26× stiffer at σ̃ = 50 than the
+    // the model's t_r = 10⁻³ makes the normal dashpot 26× stiffer at σ̃ = 50 than the
     // sample's 0.1/k_n: the contacts' normal forces must then disagree, or the check above
     // could not see the dashpot at all.
     let s = sample(D2);

@@ -378,7 +378,7 @@ fn stresslets_vanish_for_rigid_motions_and_fixed_spheres_in_strain() {
 #[test]
 fn pair_stresslet_is_the_force_dipole() {
     // The singular tractions act at the gap, so the pair's total stresslet is the traceless
-    // part of sym(r_ij ⊗ F_i) with F_i the hydrodynamic force on i (PHYSICS.md's contact-stress
+    // part of sym(r_ij ⊗ F_i) with F_i the hydrodynamic force on i (the model's contact-stress
     // convention), for any velocities and strain.
     let mut rng = ChaCha8Rng::seed_from_u64(17);
     for (ai, aj, n, xi, lev) in cases() {
