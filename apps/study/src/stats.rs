@@ -24,7 +24,7 @@ pub struct Stat {
 }
 
 /// The smallest number of blocks a blocking level may have to be trusted.
-const MIN_BLOCKS: usize = 8;
+pub const MIN_BLOCKS: usize = 8;
 
 /// Standard error of the mean of a correlated series by block averaging (Flyvbjerg and
 /// Petersen): average neighbouring pairs repeatedly; at each level the blocks' spread gives an
