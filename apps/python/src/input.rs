@@ -38,12 +38,15 @@ pub struct EdgeArrays<'a, T> {
     pub vertex_values: Option<&'a [f64]>,
 }
 
-/// A validated graph and the ids of its vertices by dense index.
+/// A validated graph and the caller's ids of its vertices.
 pub struct Built<T> {
-    /// The graph on dense indices.
+    /// The graph on vertex indices.
     pub graph: WeightedGraph,
-    /// `ids[k]` is the caller's id of vertex `k`.
+    /// The ids that are vertices (that occur in the edges, or that were listed), ascending.
     pub ids: Vec<T>,
+    /// `Some(lo)`: vertex `k` is id `lo + k` (and the graph may hold vertices without edges
+    /// for ids of the range that do not occur); `None`: vertex `k` is `ids[k]`.
+    pub offset: Option<i128>,
 }
 
 /// Builds the graph, or says which edge or vertex is wrong.
@@ -81,37 +84,22 @@ pub fn build_graph<T: Id>(input: &EdgeArrays<T>) -> Result<Built<T>, InputError>
             InputError::value(format!("vertex {id} appears more than once in vertices"))
         })?,
     };
-    let mut edges = Vec::with_capacity(m);
-    for (k, (pair, &weight)) in input
-        .endpoints
-        .chunks_exact(2)
-        .zip(input.weights)
-        .enumerate()
-    {
-        let dense = |id: T| {
-            index.get(id).ok_or_else(|| {
-                InputError::value(format!(
-                    "edge {k} names vertex {id}, which is not in vertices"
-                ))
-            })
-        };
-        let (u, v) = (dense(pair[0])?, dense(pair[1])?);
-        if u == v {
-            // The library would say this too, but with the dense index for the vertex.
-            return Err(InputError::value(format!(
-                "edge {k} is a self-loop on vertex {}",
-                pair[0]
-            )));
+    let mut edges = crate::memory::huge_vec(m);
+    let rows = input.endpoints.chunks_exact(2).zip(input.weights);
+    for (k, (pair, &weight)) in rows.enumerate() {
+        match (index.get(pair[0]), index.get(pair[1])) {
+            (Some(u), Some(v)) if u != v => edges.push(Edge::new(u, v, weight)),
+            // Rare: say what is wrong with the edge.
+            _ => return Err(edge_error(&index, input, k)),
         }
-        let mut edge = Edge::new(u, v, weight);
-        if let Some((shifts, d)) = input.shifts {
-            let mut s = [0; 3];
-            s[..d].copy_from_slice(&shifts[k * d..(k + 1) * d]);
-            edge = edge.with_shift(s);
-        }
-        edges.push(edge);
     }
-    let n = index.len();
+    if let Some((shifts, d)) = input.shifts {
+        for (edge, s) in edges.iter_mut().zip(shifts.chunks_exact(d)) {
+            edge.shift[..d].copy_from_slice(s);
+        }
+    }
+    let n = index.graph_vertices();
+    let offset = index.offset();
     let graph = match input.shifts {
         None => WeightedGraph::new(n, edges),
         Some((_, d)) => WeightedGraph::periodic(n, edges, d),
@@ -143,7 +131,19 @@ pub fn build_graph<T: Id>(input: &EdgeArrays<T>) -> Result<Built<T>, InputError>
         _ => graph,
     };
     let ids = index.into_ids();
-    Ok(Built { graph, ids })
+    Ok(Built { graph, ids, offset })
+}
+
+/// What is wrong with edge `k`, which names an unknown vertex or makes a self-loop.
+fn edge_error<T: Id>(index: &IdIndex<T>, input: &EdgeArrays<T>, k: usize) -> InputError {
+    let (a, b) = (input.endpoints[2 * k], input.endpoints[2 * k + 1]);
+    match [a, b].into_iter().find(|&id| index.get(id).is_none()) {
+        Some(id) => InputError::value(format!(
+            "edge {k} names vertex {id}, which is not in vertices"
+        )),
+        // The library would say this too, but with the vertex index for the vertex.
+        None => InputError::value(format!("edge {k} is a self-loop on vertex {a}")),
+    }
 }
 
 fn graph_error(e: GraphError) -> InputError {
@@ -288,6 +288,30 @@ mod tests {
         assert_eq!(sparse.graph, dense);
         let p = persistence(&sparse.graph, &Options::default()).unwrap();
         assert_eq!(p.diagram(1).unwrap().pairs.len(), 1);
+    }
+
+    #[test]
+    fn ids_with_gaps_are_offsets() {
+        let built = build_graph(&arrays(&[13u16, 10, 10, 12], &[2.0, 1.0]))
+            .ok()
+            .unwrap();
+        assert_eq!(built.ids, vec![10, 12, 13]);
+        assert_eq!(built.offset, Some(10));
+        assert_eq!(
+            built.graph.vertex_count(),
+            4,
+            "11 is a vertex without edges"
+        );
+        let p = persistence(&built.graph, &Options::default()).unwrap();
+        let d0: Vec<_> = p
+            .diagram(0)
+            .unwrap()
+            .pairs
+            .iter()
+            .map(|q| (q.birth, q.death))
+            .collect();
+        // 13 and 10 enter together at 2, 12 joins at 1: one class, born at 2.
+        assert_eq!(d0, vec![(2.0, None)]);
     }
 
     #[test]

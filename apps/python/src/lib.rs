@@ -6,5 +6,6 @@
 
 mod ids;
 mod input;
+mod memory;
 mod output;
 mod python;

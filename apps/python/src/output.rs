@@ -2,7 +2,7 @@
 //! `persistence` command line writes.
 
 use crate::input::InputError;
-use graph_persistence::{Diagram, Options, Order, Persistence, PersistencePair, WeightedGraph};
+use graph_persistence::{Diagram, Options, Order, Persistence, PersistencePair};
 use serde::Serialize;
 
 /// The death an essential class gets in the array form: the far end of the filtration's
@@ -18,7 +18,7 @@ pub fn essential_death(order: Order) -> f64 {
 /// `(birth, death)` rows, row-major, essential deaths at [`essential_death`].
 pub fn points(d: &Diagram, order: Order) -> Vec<f64> {
     let far = essential_death(order);
-    let mut out = Vec::with_capacity(2 * d.pairs.len());
+    let mut out = crate::memory::huge_vec(2 * d.pairs.len());
     for p in &d.pairs {
         out.push(p.birth);
         out.push(p.death.unwrap_or(far));
@@ -38,16 +38,24 @@ pub fn windings(d: &Diagram, dim: usize) -> Vec<i32> {
     out
 }
 
-/// Where the command line's sampled Betti curve starts: the strongest edge within the limit
-/// (the weakest for sublevel), or the end when there is none. Shifted edges count even when
-/// the open boundary cuts them, as in the command line.
-pub fn grid_start(graph: &WeightedGraph, options: &Options, end: f64) -> f64 {
-    let weights = graph.edges().iter().map(|e| e.weight);
+/// The strongest weight within the floor (the weakest within the ceiling for sublevel), if
+/// any: where the command line's sampled Betti curve starts. Shifted edges count even when the
+/// open boundary cuts them, as in the command line. Taken from the weights the caller passed,
+/// one pass over 8 bytes an edge.
+pub fn extreme_weight(weights: &[f64], options: &Options) -> Option<f64> {
+    let w = weights.iter().copied();
     match options.order {
-        Order::Superlevel => weights.filter(|&w| w >= options.floor).fold(end, f64::max),
-        Order::Sublevel => weights
-            .filter(|&w| w <= options.ceiling)
-            .fold(end, f64::min),
+        Order::Superlevel => w.filter(|&x| x >= options.floor).reduce(f64::max),
+        Order::Sublevel => w.filter(|&x| x <= options.ceiling).reduce(f64::min),
+    }
+}
+
+/// The first threshold of the command line's `--betti-grid`: the extreme weight, or the end.
+pub fn grid_start(extreme: Option<f64>, order: Order, end: f64) -> f64 {
+    match (extreme, order) {
+        (None, _) => end,
+        (Some(x), Order::Superlevel) => x.max(end),
+        (Some(x), Order::Sublevel) => x.min(end),
     }
 }
 
@@ -89,9 +97,11 @@ struct CliJson<'a> {
 
 /// The JSON `persistence diagram` writes for the same graph and options (pretty-printed, as
 /// the command line writes it, or on one line), with `betti_grid` thresholds sampled.
+/// `vertices` is the caller's vertex count (the library's graph may hold more, see `ids`).
 pub fn cli_json(
     p: &Persistence,
     options: &Options,
+    vertices: usize,
     grid_start: f64,
     betti_grid: Option<usize>,
     pretty: bool,
@@ -114,7 +124,7 @@ pub fn cli_json(
             .then_some(options.ceiling.is_finite().then_some(options.ceiling)),
         end: p.end,
         boundary: p.boundary,
-        vertices: p.vertices,
+        vertices,
         edges: p.edges,
         excluded_edges: p.excluded_edges,
         cut_edges: p.cut_edges,
@@ -161,7 +171,11 @@ pub fn diagram_from_points(rows: &[f64], which: &str) -> Result<Diagram, InputEr
 #[cfg(test)]
 mod tests {
     use super::*;
-    use graph_persistence::{persistence, Boundary, Edge};
+    use graph_persistence::{persistence, Boundary, Edge, WeightedGraph};
+
+    fn weights(g: &WeightedGraph) -> Vec<f64> {
+        g.edges().iter().map(|e| e.weight).collect()
+    }
 
     /// The README's four-edge example and the JSON it documents for the command line.
     #[test]
@@ -171,12 +185,28 @@ mod tests {
                 .unwrap();
         let o = Options::default();
         let p = persistence(&g, &o).unwrap();
-        let text = cli_json(&p, &o, grid_start(&g, &o, p.end), None, false).unwrap();
+        let text = cli_json(
+            &p,
+            &o,
+            p.vertices,
+            grid_start(extreme_weight(&weights(&g), &o), o.order, p.end),
+            None,
+            false,
+        )
+        .unwrap();
         assert_eq!(
             text,
             r#"{"order":"superlevel","floor":0.0,"end":0.0,"boundary":"open","vertices":4,"edges":4,"excluded_edges":0,"cut_edges":0,"diagrams":[{"dimension":0,"pairs":[{"birth":4.0,"death":2.0},{"birth":5.0,"death":null}]},{"dimension":1,"pairs":[{"birth":1.5,"death":null}]}],"total_persistence":[7.0,1.5]}"#
         );
-        let with_grid = cli_json(&p, &o, grid_start(&g, &o, p.end), Some(3), false).unwrap();
+        let with_grid = cli_json(
+            &p,
+            &o,
+            p.vertices,
+            grid_start(extreme_weight(&weights(&g), &o), o.order, p.end),
+            Some(3),
+            false,
+        )
+        .unwrap();
         assert!(with_grid.ends_with(
             r#""betti_curve":{"thresholds":[5.0,2.5,0.0],"betti0":[1,2,1],"betti1":[0,0,1]}}"#
         ));
@@ -205,7 +235,15 @@ mod tests {
             vec![3.0, f64::INFINITY]
         );
         assert_eq!(windings(p.diagram(1).unwrap(), 2), vec![1, 0]);
-        let text = cli_json(&p, &o, grid_start(&g, &o, p.end), None, false).unwrap();
+        let text = cli_json(
+            &p,
+            &o,
+            p.vertices,
+            grid_start(extreme_weight(&weights(&g), &o), o.order, p.end),
+            None,
+            false,
+        )
+        .unwrap();
         assert!(text
             .starts_with(r#"{"order":"sublevel","ceiling":null,"end":3.0,"boundary":"periodic""#));
         assert!(text.contains(r#""winding":[1,0]"#));

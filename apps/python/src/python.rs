@@ -261,7 +261,9 @@ fn shifts_of(obj: &Bound<'_, PyAny>) -> PyResult<(Vec<i32>, usize)> {
 struct Prepared {
     graph: WeightedGraph,
     options: Options,
-    vertex_ids: Py<PyAny>,
+    names: Names,
+    /// Where the JSON's sampled Betti curve starts, before the end is known.
+    extreme: Option<f64>,
 }
 
 /// The arguments of one graph, as Python passed them.
@@ -330,7 +332,8 @@ fn prepare(py: Python<'_>, g: &GraphArgs<'_, '_>, args: &OptionArgs) -> PyResult
         .map(|r| r.as_slice().map_err(|e| value_error(e.to_string())))
         .transpose()?;
     let shifts_ref = shifts.as_ref().map(|(s, d)| (s.as_slice(), *d));
-    let (graph, vertex_ids) = by_int_dtype!(
+    let extreme = output::extreme_weight(w, &options);
+    let (graph, names) = by_int_dtype!(
         kind,
         size,
         |T| {
@@ -347,8 +350,12 @@ fn prepare(py: Python<'_>, g: &GraphArgs<'_, '_>, args: &OptionArgs) -> PyResult
                     vertex_values: vv,
                 })
                 .map_err(error)?;
-                let ids = PyArray1::from_vec(py, built.ids).into_any().unbind();
-                Ok((built.graph, ids))
+                let names = Names {
+                    offset: built.offset,
+                    count: built.ids.len(),
+                    ids: PyArray1::from_vec(py, built.ids).into_any().unbind(),
+                };
+                Ok((built.graph, names))
             })?
         },
         return Err(PyTypeError::new_err(format!(
@@ -359,7 +366,8 @@ fn prepare(py: Python<'_>, g: &GraphArgs<'_, '_>, args: &OptionArgs) -> PyResult
     Ok(Prepared {
         graph,
         options,
-        vertex_ids,
+        names,
+        extreme,
     })
 }
 
@@ -371,18 +379,22 @@ struct Computed {
     grid_start: f64,
 }
 
-fn compute(graph: &WeightedGraph, options: &Options) -> Result<Computed, PersistenceError> {
+fn compute(
+    graph: &WeightedGraph,
+    options: &Options,
+    extreme: Option<f64>,
+) -> Result<Computed, PersistenceError> {
     let result = lib_persistence(graph, options)?;
     let points = result
         .diagrams
-        .iter()
+        .par_iter()
         .map(|d| output::points(d, options.order))
         .collect();
     let dim = graph.shift_dim();
     let windings = (result.spanning.is_some())
         .then(|| result.diagram(1).map(|d| output::windings(d, dim)))
         .flatten();
-    let grid_start = output::grid_start(graph, options, result.end);
+    let grid_start = output::grid_start(extreme, options.order, result.end);
     Ok(Computed {
         result,
         points,
@@ -391,15 +403,33 @@ fn compute(graph: &WeightedGraph, options: &Options) -> Result<Computed, Persist
     })
 }
 
+/// The caller's vertex ids, and how a vertex index of the library's graph maps to one.
+struct Names {
+    /// `Some(lo)`: vertex `k` is id `lo + k`; `None`: the k-th of `ids`.
+    offset: Option<i128>,
+    /// Number of ids.
+    count: usize,
+    /// The ids (a numpy array of the dtype of `edges`).
+    ids: Py<PyAny>,
+}
+
+impl Names {
+    fn name(&self, py: Python<'_>, k: usize) -> String {
+        match self.offset {
+            Some(lo) => (lo + k as i128).to_string(),
+            None => self
+                .ids
+                .bind(py)
+                .get_item(k)
+                .and_then(|x| x.str().map(|s| s.to_string()))
+                .unwrap_or_else(|_| k.to_string()),
+        }
+    }
+}
+
 /// The library's error, with the vertex named by its id in the caller's numbering.
-fn computation_error(py: Python<'_>, e: &PersistenceError, vertex_ids: &Py<PyAny>) -> PyErr {
-    let ids = vertex_ids.bind(py);
-    let name = |v: usize| {
-        ids.get_item(v)
-            .and_then(|x| x.str().map(|s| s.to_string()))
-            .unwrap_or_else(|_| v.to_string())
-    };
-    error(input::persistence_error(e, name))
+fn computation_error(py: Python<'_>, e: &PersistenceError, names: &Names) -> PyErr {
+    error(input::persistence_error(e, |k| names.name(py, k)))
 }
 
 fn readonly<'py, T>(a: Bound<'py, T>) -> PyResult<Bound<'py, T>> {
@@ -428,7 +458,7 @@ pub struct PyPersistence {
     result: Persistence,
     options: Options,
     grid_start: f64,
-    vertex_ids: Py<PyAny>,
+    names: Names,
     diagrams: Vec<Py<PyArray2<f64>>>,
     windings: Option<Py<PyArray2<i32>>>,
     shift_dim: usize,
@@ -438,7 +468,7 @@ impl PyPersistence {
     fn new(
         py: Python<'_>,
         c: Computed,
-        prepared_ids: Py<PyAny>,
+        names: Names,
         options: Options,
         shift_dim: usize,
     ) -> PyResult<Self> {
@@ -460,7 +490,7 @@ impl PyPersistence {
             result: c.result,
             options,
             grid_start: c.grid_start,
-            vertex_ids: prepared_ids,
+            names,
             diagrams,
             windings,
             shift_dim,
@@ -517,7 +547,7 @@ impl PyPersistence {
     /// Number of vertices: the distinct ids of the edges (or the `vertices` given).
     #[getter]
     fn vertices(&self) -> usize {
-        self.result.vertices
+        self.names.count
     }
 
     /// Edges in the complex (within the floor or ceiling, and not cut by the open boundary).
@@ -547,7 +577,7 @@ impl PyPersistence {
     /// The input's vertex ids by internal index, ascending, in the dtype of `edges`.
     #[getter]
     fn vertex_ids(&self, py: Python<'_>) -> Py<PyAny> {
-        self.vertex_ids.clone_ref(py)
+        self.names.ids.clone_ref(py)
     }
 
     /// The diagrams by dimension: 0 and 1, and 2 with triangles (read-only arrays).
@@ -781,6 +811,7 @@ impl PyPersistence {
         output::cli_json(
             &self.result,
             &self.options,
+            self.names.count,
             self.grid_start,
             betti_grid,
             pretty,
@@ -799,7 +830,7 @@ impl PyPersistence {
             "Persistence(order='{}', boundary='{}', vertices={}, edges={}, points=[{}]{})",
             self.order(),
             self.boundary(),
-            self.result.vertices,
+            self.names.count,
             self.result.edges,
             points.join(", "),
             if self.shift_dim > 0 {
@@ -891,13 +922,14 @@ fn persistence(
     let Prepared {
         graph,
         options,
-        vertex_ids,
+        names,
+        extreme,
     } = prepare(py, &g, &args)?;
     let shift_dim = graph.shift_dim();
     let big = graph.edges().len() >= WORKER_EDGES;
-    let computed = run_detached(py, big, None, move || compute(&graph, &options))?
-        .map_err(|e| computation_error(py, &e, &vertex_ids))?;
-    PyPersistence::new(py, computed, vertex_ids, options, shift_dim)
+    let computed = run_detached(py, big, None, move || compute(&graph, &options, extreme))?
+        .map_err(|e| computation_error(py, &e, &names))?;
+    PyPersistence::new(py, computed, names, options, shift_dim)
 }
 
 /// One graph of a batch: `(edges, weights)`, `(edges, weights, shifts)` or a dict with those
@@ -997,21 +1029,21 @@ fn persistence_batch(
     }
     let (jobs, kept): (Vec<_>, Vec<_>) = prepared
         .into_iter()
-        .map(|p| ((p.graph, p.options), (p.vertex_ids, p.options)))
+        .map(|p| ((p.graph, p.options, p.extreme), (p.names, p.options)))
         .unzip();
     let cancel = Arc::new(AtomicBool::new(false));
     let flag = cancel.clone();
     let dims: Vec<usize> = jobs.iter().map(|j| j.0.shift_dim()).collect();
     let results = run_detached(py, true, Some(cancel), move || {
         jobs.par_iter()
-            .map(|(g, o)| (!flag.load(Ordering::Relaxed)).then(|| compute(g, o)))
+            .map(|(g, o, x)| (!flag.load(Ordering::Relaxed)).then(|| compute(g, o, *x)))
             .collect::<Vec<_>>()
     })?;
     let mut out = Vec::with_capacity(results.len());
-    for (i, ((r, (ids, options)), dim)) in results.into_iter().zip(kept).zip(dims).enumerate() {
+    for (i, ((r, (names, options)), dim)) in results.into_iter().zip(kept).zip(dims).enumerate() {
         let r = r.ok_or_else(|| PyRuntimeError::new_err("the batch was cancelled"))?;
-        let c = r.map_err(|e| prefixed(py, computation_error(py, &e, &ids), i))?;
-        out.push(PyPersistence::new(py, c, ids, options, dim)?);
+        let c = r.map_err(|e| prefixed(py, computation_error(py, &e, &names), i))?;
+        out.push(PyPersistence::new(py, c, names, options, dim)?);
     }
     Ok(out)
 }
