@@ -1169,7 +1169,8 @@ fn linear_grid(py: Python<'_>, start: f64, stop: f64, k: usize) -> Bound<'_, PyA
 }
 
 /// For bench.py: seconds of `reps` calls of the library's `persistence()` alone (default
-/// options) on the graph of these arrays, built once, in this process and build.
+/// options, the result freed within the time) on the graph of these arrays, built once, in
+/// this process and build.
 #[pyfunction]
 #[pyo3(signature = (edges, weights, reps = 5))]
 fn _library_seconds(
@@ -1193,9 +1194,9 @@ fn _library_seconds(
             .map(|_| {
                 let start = Instant::now();
                 let r = lib_persistence(std::hint::black_box(&graph), &options);
-                let t = start.elapsed().as_secs_f64();
+                // Freeing the result is part of the cost of a call, here as in Python.
                 drop(std::hint::black_box(r));
-                t
+                start.elapsed().as_secs_f64()
             })
             .collect()
     })
