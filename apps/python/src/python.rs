@@ -20,7 +20,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{mpsc, Arc};
+use std::sync::{mpsc, Arc, OnceLock};
 use std::time::{Duration, Instant};
 
 /// Graphs of at least this many edges run on a worker thread that can be abandoned on Ctrl-C;
@@ -33,6 +33,24 @@ fn error(e: InputError) -> PyErr {
 
 fn value_error(message: impl Into<String>) -> PyErr {
     PyValueError::new_err(message.into())
+}
+
+/// Stack of the worker threads: at least the 8 MB of a main thread (the representative
+/// cycles recurse with their length), so that moving work off the main thread never turns a
+/// deep computation into a stack overflow. Only reserved address space until used.
+const WORKER_STACK: usize = 64 << 20;
+
+/// The pool of the batches: rayon's threads with [`WORKER_STACK`] (the global pool's are 2 MB).
+fn batch_pool() -> Option<&'static rayon::ThreadPool> {
+    static POOL: OnceLock<Option<rayon::ThreadPool>> = OnceLock::new();
+    POOL.get_or_init(|| {
+        rayon::ThreadPoolBuilder::new()
+            .thread_name(|i| format!("graph-persistence-{i}"))
+            .stack_size(WORKER_STACK)
+            .build()
+            .ok()
+    })
+    .as_ref()
 }
 
 /// Runs `work` detached from the interpreter. With `worker`, on its own thread while this one
@@ -55,6 +73,7 @@ where
     let (tx, mut rx) = mpsc::channel();
     std::thread::Builder::new()
         .name("graph-persistence".into())
+        .stack_size(WORKER_STACK)
         .spawn(move || {
             // The receiver is gone after an interrupt: nobody wants the result then.
             let _ = tx.send(work());
@@ -1035,9 +1054,15 @@ fn persistence_batch(
     let flag = cancel.clone();
     let dims: Vec<usize> = jobs.iter().map(|j| j.0.shift_dim()).collect();
     let results = run_detached(py, true, Some(cancel), move || {
-        jobs.par_iter()
-            .map(|(g, o, x)| (!flag.load(Ordering::Relaxed)).then(|| compute(g, o, *x)))
-            .collect::<Vec<_>>()
+        let run = || {
+            jobs.par_iter()
+                .map(|(g, o, x)| (!flag.load(Ordering::Relaxed)).then(|| compute(g, o, *x)))
+                .collect::<Vec<_>>()
+        };
+        match batch_pool() {
+            Some(pool) => pool.install(run),
+            None => run(),
+        }
     })?;
     let mut out = Vec::with_capacity(results.len());
     for (i, ((r, (names, options)), dim)) in results.into_iter().zip(kept).zip(dims).enumerate() {
