@@ -115,10 +115,17 @@ fn contiguous<'py>(
     let a = np
         .call_method("ascontiguousarray", (obj,), Some(&kwargs))
         .map_err(|e| {
-            PyTypeError::new_err(format!(
-                "{what}: numpy cannot make an array of it ({})",
-                e.value(obj.py())
-            ))
+            // numpy's word on a ragged list or a wrong type, in one line naming the argument;
+            // anything else (MemoryError, KeyboardInterrupt) as it is.
+            let py = obj.py();
+            if e.is_instance_of::<PyValueError>(py) || e.is_instance_of::<PyTypeError>(py) {
+                PyTypeError::new_err(format!(
+                    "{what}: numpy cannot make an array of it ({})",
+                    e.value(py)
+                ))
+            } else {
+                e
+            }
         })?;
     Ok(a.cast_into::<PyUntypedArray>()?)
 }
@@ -217,8 +224,13 @@ fn with_slice<T: Element, R>(
     f(s)
 }
 
-/// The integers of `a` converted to `T`, or a `ValueError` naming the first that does not fit.
-fn ints_as<T: crate::ids::Id>(a: &Bound<'_, PyUntypedArray>, what: &str) -> PyResult<Vec<T>> {
+/// The integers of `a` converted to `T` (the ids of edges of dtype `target`), or a
+/// `ValueError` naming the first that does not fit.
+fn ints_as<T: crate::ids::Id>(
+    a: &Bound<'_, PyUntypedArray>,
+    what: &str,
+    target: &str,
+) -> PyResult<Vec<T>> {
     let (kind, size) = kind_of(a);
     by_int_dtype!(
         kind,
@@ -228,8 +240,7 @@ fn ints_as<T: crate::ids::Id>(a: &Bound<'_, PyUntypedArray>, what: &str) -> PyRe
                 .map(|&x| {
                     T::narrow(crate::ids::Id::wide(x)).ok_or_else(|| {
                         value_error(format!(
-                            "{what}: id {x} does not fit the dtype of edges ({})",
-                            std::any::type_name::<T>()
+                            "{what}: id {x} does not fit the dtype of edges ({target})"
                         ))
                     })
                 })
@@ -312,6 +323,18 @@ fn prepare(py: Python<'_>, g: &GraphArgs<'_, '_>, args: &OptionArgs) -> PyResult
         .vertices
         .map(|v| integer_array(v, "vertices"))
         .transpose()?;
+    let flat = |shape: &[usize], what: &str| match shape {
+        [_] => Ok(()),
+        _ => Err(value_error(format!(
+            "{what} must be one-dimensional, got shape {shape:?}"
+        ))),
+    };
+    if let Some(v) = &values {
+        flat(v.shape(), "vertex_values")?;
+    }
+    if let Some(v) = &vertices {
+        flat(v.shape(), "vertices")?;
+    }
     let mut edges = contiguous(g.edges, None, "edges")?;
     let (mut kind, mut size) = kind_of(&edges);
     if edges.len() == 0 && kind != b'i' && kind != b'u' {
@@ -358,7 +381,7 @@ fn prepare(py: Python<'_>, g: &GraphArgs<'_, '_>, args: &OptionArgs) -> PyResult
         |T| {
             let vertex_list = vertices
                 .as_ref()
-                .map(|v| ints_as::<T>(v, "vertices"))
+                .map(|v| ints_as::<T>(v, "vertices", &dtype_name(&edges)))
                 .transpose()?;
             with_slice::<T, _>(&edges, |endpoints| {
                 let built = input::build_graph(&EdgeArrays {

@@ -41,7 +41,9 @@ W = np.array([3.0, 2.0, 1.0])
         ({"vertices": [0, 1, 2], "vertex_values": [3.0, 3.0]}, ValueError, "vertex_values has 2 entries but vertices has 3"),
         ({"vertices": [0, 1, 2], "vertex_values": [3.0, np.inf, 3.0]}, ValueError, "vertex 1 has value inf: vertex values must be finite"),
         ({"vertices": [0.0, 1.0, 2.0]}, TypeError, "vertices must be an integer array, got dtype float64"),
-        ({"vertices": np.array([0, 1, 2, 300]), "edges": E.astype(np.int8)}, ValueError, "vertices: id 300 does not fit the dtype of edges"),
+        ({"vertices": np.array([0, 1, 2, 300]), "edges": E.astype(np.int8)}, ValueError, r"vertices: id 300 does not fit the dtype of edges \(int8\)"),
+        ({"vertices": [[0, 1, 2]]}, ValueError, r"vertices must be one-dimensional, got shape \[1, 3\]"),
+        ({"vertices": [0, 1, 2], "vertex_values": [[3.0, 3.0, 3.0]]}, ValueError, "vertex_values must be one-dimensional"),
     ],
 )
 def test_bad_input(kwargs, error, message):
