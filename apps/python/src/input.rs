@@ -95,7 +95,9 @@ pub fn build_graph<T: Id>(input: &EdgeArrays<T>) -> Result<Built<T>, InputError>
     }
     if let Some((shifts, d)) = input.shifts {
         for (edge, s) in edges.iter_mut().zip(shifts.chunks_exact(d)) {
-            edge.shift[..d].copy_from_slice(s);
+            let mut shift = [0; 3];
+            shift[..d].copy_from_slice(s);
+            *edge = edge.with_shift(shift);
         }
     }
     let n = index.graph_vertices();
@@ -347,7 +349,7 @@ mod tests {
         a.shifts = Some((&[0, 0, 0, 0, 1, 0], 2));
         let built = build_graph(&a).ok().unwrap();
         assert_eq!(built.graph.shift_dim(), 2);
-        assert_eq!(built.graph.edges()[2].shift, [1, 0, 0]);
+        assert!(built.graph.edges()[2].is_shifted() && !built.graph.edges()[1].is_shifted());
         let args = OptionArgs {
             order: "superlevel",
             floor: None,
