@@ -26,7 +26,7 @@ pub enum Parallel {
 
 /// A graph read from CSV, with what the messages and the output need to name its parts.
 pub struct Input {
-    /// The graph on vertices `0..ids.len()`, numbered in order of first appearance.
+    /// The graph on vertices `0..ids.len()`, numbered in ascending order of id.
     pub graph: WeightedGraph,
     /// Data row (0-based) of each edge of `graph`, when some rows were left out.
     pub rows: Option<Vec<u32>>,
@@ -190,7 +190,7 @@ pub fn read<R: Read>(
     })
 }
 
-/// Renumbers the raw ids in `edges` as `0..`, in order of first appearance; returns the ids,
+/// Renumbers the raw ids in `edges` as `0..` in ascending order of id; returns the ids,
 /// or `None` when there are more than a graph can index.
 fn renumber(edges: &mut [Edge], max_id: u64) -> Option<Vec<u64>> {
     let mut ids: Vec<u64> = Vec::new();
@@ -226,6 +226,19 @@ fn renumber(edges: &mut [Edge], max_id: u64) -> Option<Vec<u64>> {
             }
         }
     }
+    // Ascending ids: dense 0-based ids keep their numbers, and any two inputs naming the same
+    // vertices (this command, the Python package) build the same union-find and forest.
+    let mut order: Vec<u32> = (0..ids.len() as u32).collect();
+    order.sort_unstable_by_key(|&k| ids[k as usize]);
+    let mut rank = vec![0u32; ids.len()];
+    for (new, &old) in order.iter().enumerate() {
+        rank[old as usize] = new as u32;
+    }
+    for e in edges.iter_mut() {
+        e.u = rank[e.u] as usize;
+        e.v = rank[e.v] as usize;
+    }
+    let mut ids: Vec<u64> = order.iter().map(|&k| ids[k as usize]).collect();
     ids.shrink_to_fit();
     Some(ids)
 }
@@ -338,12 +351,12 @@ mod tests {
         ];
         assert_eq!(
             renumber(&mut sparse, 3_000_000_000).unwrap(),
-            [7, 3_000_000_000, 9]
+            [7, 9, 3_000_000_000]
         );
-        assert_eq!((sparse[1].u, sparse[1].v), (1, 2));
+        assert_eq!((sparse[1].u, sparse[1].v), (2, 1));
         let mut dense = vec![Edge::new(4, 2, 1.0), Edge::new(2, 0, 1.0)];
-        assert_eq!(renumber(&mut dense, 4).unwrap(), [4, 2, 0]);
-        assert_eq!((dense[1].u, dense[1].v), (1, 2));
+        assert_eq!(renumber(&mut dense, 4).unwrap(), [0, 2, 4]);
+        assert_eq!((dense[1].u, dense[1].v), (1, 0));
     }
 
     #[test]

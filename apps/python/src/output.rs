@@ -85,6 +85,8 @@ struct CliJson<'a> {
     edges: usize,
     excluded_edges: usize,
     cut_edges: usize,
+    parallel_edges: usize,
+    parallel: &'static str,
     #[serde(skip_serializing_if = "Option::is_none")]
     triangles: Option<usize>,
     diagrams: &'a [Diagram],
@@ -95,6 +97,24 @@ struct CliJson<'a> {
     betti_curve: Option<BettiGrid>,
 }
 
+/// Edges repeating an earlier one (same endpoints and the same shift seen from the smaller
+/// endpoint), as the command line counts them in `"parallel_edges"`.
+pub fn parallel_edges(graph: &graph_persistence::WeightedGraph) -> usize {
+    let mut seen = std::collections::HashSet::with_capacity(graph.edges().len());
+    graph
+        .edges()
+        .iter()
+        .filter(|e| {
+            let key = if e.u <= e.v {
+                (e.u, e.v, e.shift)
+            } else {
+                (e.v, e.u, e.shift.map(|c| -c))
+            };
+            !seen.insert(key)
+        })
+        .count()
+}
+
 /// The JSON `persistence diagram` writes for the same graph and options (pretty-printed, as
 /// the command line writes it, or on one line), with `betti_grid` thresholds sampled.
 /// `vertices` is the caller's vertex count (the library's graph may hold more, see `ids`).
@@ -102,6 +122,7 @@ pub fn cli_json(
     p: &Persistence,
     options: &Options,
     vertices: usize,
+    parallel_edges: usize,
     grid_start: f64,
     betti_grid: Option<usize>,
     pretty: bool,
@@ -128,6 +149,9 @@ pub fn cli_json(
         edges: p.edges,
         excluded_edges: p.excluded_edges,
         cut_edges: p.cut_edges,
+        parallel_edges,
+        // The binding keeps every copy, as the command line's default `--parallel keep`.
+        parallel: "keep",
         triangles: options.triangles.then_some(p.triangles),
         diagrams: &p.diagrams,
         total_persistence: (0..dims).map(|d| p.total_persistence(d)).collect(),
@@ -189,6 +213,7 @@ mod tests {
             &p,
             &o,
             p.vertices,
+            parallel_edges(&g),
             grid_start(extreme_weight(&weights(&g), &o), o.order, p.end),
             None,
             false,
@@ -196,12 +221,13 @@ mod tests {
         .unwrap();
         assert_eq!(
             text,
-            r#"{"order":"superlevel","floor":0.0,"end":0.0,"boundary":"open","vertices":4,"edges":4,"excluded_edges":0,"cut_edges":0,"diagrams":[{"dimension":0,"pairs":[{"birth":4.0,"death":2.0},{"birth":5.0,"death":null}]},{"dimension":1,"pairs":[{"birth":1.5,"death":null}]}],"total_persistence":[7.0,1.5]}"#
+            r#"{"order":"superlevel","floor":0.0,"end":0.0,"boundary":"open","vertices":4,"edges":4,"excluded_edges":0,"cut_edges":0,"parallel_edges":0,"parallel":"keep","diagrams":[{"dimension":0,"pairs":[{"birth":4.0,"death":2.0},{"birth":5.0,"death":null}]},{"dimension":1,"pairs":[{"birth":1.5,"death":null}]}],"total_persistence":[7.0,1.5]}"#
         );
         let with_grid = cli_json(
             &p,
             &o,
             p.vertices,
+            parallel_edges(&g),
             grid_start(extreme_weight(&weights(&g), &o), o.order, p.end),
             Some(3),
             false,
@@ -239,6 +265,7 @@ mod tests {
             &p,
             &o,
             p.vertices,
+            parallel_edges(&g),
             grid_start(extreme_weight(&weights(&g), &o), o.order, p.end),
             None,
             false,

@@ -419,6 +419,7 @@ struct Computed {
     points: Vec<Vec<f64>>,
     windings: Option<Vec<i32>>,
     grid_start: f64,
+    parallel_edges: usize,
 }
 
 fn compute(
@@ -437,7 +438,9 @@ fn compute(
         .then(|| result.diagram(1).map(|d| output::windings(d, dim)))
         .flatten();
     let grid_start = output::grid_start(extreme, options.order, result.end);
+    let parallel_edges = output::parallel_edges(graph);
     Ok(Computed {
+        parallel_edges,
         result,
         points,
         windings,
@@ -498,6 +501,7 @@ type Curve<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<i64>>);
 #[pyclass(frozen, name = "Persistence", module = "graph_persistence")]
 pub struct PyPersistence {
     result: Persistence,
+    parallel_edges: usize,
     options: Options,
     grid_start: f64,
     names: Names,
@@ -529,6 +533,7 @@ impl PyPersistence {
             })
             .transpose()?;
         Ok(PyPersistence {
+            parallel_edges: c.parallel_edges,
             result: c.result,
             options,
             grid_start: c.grid_start,
@@ -854,6 +859,7 @@ impl PyPersistence {
             &self.result,
             &self.options,
             self.names.count,
+            self.parallel_edges,
             self.grid_start,
             betti_grid,
             pretty,
