@@ -853,7 +853,7 @@ impl PyPersistence {
 
     /// The JSON `persistence diagram` writes for the same graph and options (the command
     /// line's layout; `betti_grid=K` adds its `betti_curve` sampled at K thresholds).
-    #[pyo3(signature = (*, betti_grid = None, pretty = true))]
+    #[pyo3(signature = (*, betti_grid = None, pretty = false))]
     fn to_json(&self, betti_grid: Option<usize>, pretty: bool) -> PyResult<String> {
         output::cli_json(
             &self.result,

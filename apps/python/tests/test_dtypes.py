@@ -85,7 +85,7 @@ def test_ids_that_do_not_occur_are_not_vertices(ids):
     assert p.vertices == 3
     np.testing.assert_array_equal(p.vertex_ids, ids)
     np.testing.assert_array_equal(p.diagram(0), [[2.0, 2.0], [1.0, 1.0], [2.0, -np.inf]])
-    assert '"vertices": 3' in p.to_json()
+    assert '"vertices":3' in p.to_json()
 
 
 def test_empty_inputs():

@@ -80,7 +80,7 @@ class Persistence:
         """``cycles=True``: +1 where the walk goes from edges[k, 0] to edges[k, 1], -1 against."""
     def death_cycles(self) -> List[Optional[npt.NDArray[np.int64]]]:
         """``cycles=True, triangles=True``: edge rows of a cycle alive just before death."""
-    def to_json(self, *, betti_grid: Optional[int] = None, pretty: bool = True) -> str:
+    def to_json(self, *, betti_grid: Optional[int] = None, pretty: bool = False) -> str:
         """The JSON ``persistence diagram`` (the command line) writes."""
 
 def persistence(
