@@ -14,7 +14,6 @@
 //!   presence means the folder is complete).
 
 use crate::analysis::{boundary_name, AnalysisError, AnalysisOptions, FrameResult, BOUNDARIES};
-use crate::convert::ForceScale;
 use crate::rheology::RheologySummary;
 use crate::source::{load_run, Run, RunFacts, RunFormat, SourceError};
 use crate::stats::Stat;
@@ -260,8 +259,7 @@ pub fn analyse_and_write(
     write_persistence_csv(&out.join(files::PERSISTENCE), &results)?;
     write_betti_csv(&out.join(files::BETTI), &results, opts)?;
     write_diagrams(&out.join(files::DIAGRAMS), &results)?;
-    let mut avg = averages(&results, &facts, opts.transient, run);
-    avg.normalisation = opts.analysis.force_scale.describe();
+    let avg = averages(&results, &facts, opts, run);
     write_file(
         &out.join(files::AVERAGES_JSON),
         &serde_json::to_string_pretty(&avg).unwrap_or_default(),
@@ -462,8 +460,14 @@ pub fn read_diagrams(path: &Path) -> Result<Vec<DiagramRecord>, String> {
         .collect()
 }
 
-/// The averages over frames with strain ≥ `transient`.
-pub fn averages(results: &[FrameResult], facts: &RunFacts, transient: f64, run: &Run) -> Averages {
+/// The averages over frames with strain ≥ the options' transient, labelled with their force scale.
+pub fn averages(
+    results: &[FrameResult],
+    facts: &RunFacts,
+    opts: &NetworkOptions,
+    run: &Run,
+) -> Averages {
+    let transient = opts.transient;
     let kept: Vec<&FrameResult> = results.iter().filter(|r| r.strain >= transient).collect();
     let n = facts.particles.max(1) as f64;
     let mut conventions = Vec::new();
@@ -563,7 +567,7 @@ pub fn averages(results: &[FrameResult], facts: &RunFacts, transient: f64, run: 
         });
     }
     Averages {
-        normalisation: ForceScale::Area.describe(),
+        normalisation: opts.analysis.force_scale.describe(),
         transient,
         facts: Some(facts.clone()),
         conventions,
