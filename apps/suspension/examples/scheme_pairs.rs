@@ -9,6 +9,9 @@
 //! settings, not the chaos. The first row is the reference.
 //! - `schemes`: time integration; the reference is the explicit scheme at half its stability
 //!   step. They start from identical states, so `SETTLE` 0 will do.
+//! - `tolerance`: the accuracy knob (`tolerance` 10⁻³ … 2·10⁻²) and the reference
+//!   simulator's scheme (explicit springs, step from `disp_max` = 10⁻³ alone), against the
+//!   same reference as `schemes`: what each tolerance delivers, and the bar it must meet.
 //! - `stiffness`: k_n halved and doubled against the default. A new stiffness starts from the
 //!   default's overlaps, far from its own, so give it a `SETTLE` to relax (0.1 strain leaves
 //!   part of the relaxation in the window, 0.3 less; the pairing weakens as it grows).
@@ -56,6 +59,42 @@ const SCHEMES: [Row; 6] = [
     },
 ];
 
+/// The accuracy knob against the converged explicit scheme, with the reference simulator's
+/// own scheme (explicit springs with the step set by `disp_max` = 10⁻³ alone, no stability cap)
+/// as the bar a tolerance must meet.
+const TOLERANCES: [Row; 6] = [
+    Row {
+        name: "explicit, dt_stability 0.25",
+        apply: |c| {
+            c.implicit_springs = false;
+            c.dt_stability = 0.25;
+        },
+    },
+    Row {
+        name: "LF_DEM's scheme: explicit, disp_max 1e-3, no stability cap",
+        apply: |c| {
+            c.implicit_springs = false;
+            c.dt_stability = 1e12;
+        },
+    },
+    Row {
+        name: "tolerance 1e-3",
+        apply: |c| c.set_tolerance(1e-3),
+    },
+    Row {
+        name: "tolerance 3e-3",
+        apply: |c| c.set_tolerance(3e-3),
+    },
+    Row {
+        name: "tolerance 1e-2",
+        apply: |c| c.set_tolerance(1e-2),
+    },
+    Row {
+        name: "tolerance 2e-2",
+        apply: |c| c.set_tolerance(2e-2),
+    },
+];
+
 const STIFFNESS: [Row; 3] = [
     Row {
         name: "k_n default",
@@ -72,21 +111,25 @@ const STIFFNESS: [Row; 3] = [
 ];
 
 /// What one window of one row measured.
-#[derive(Clone, Copy)]
+#[derive(Clone)]
 struct Window {
     viscosity: f64,
     frictional: f64,
     steps: u64,
     seconds: f64,
+    /// Why the row's step failed, if it did.
+    failure: Option<String>,
 }
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let usage = "usage: scheme_pairs schemes|stiffness DIM N PHI STRESS [WINDOWS] [WINDOW] \
+    let usage =
+        "usage: scheme_pairs schemes|stiffness|tolerance DIM N PHI STRESS [WINDOWS] [WINDOW] \
                  [SPACING] [TRANSIENT] [SEED] [SETTLE]";
     let rows: &[Row] = match args.first().map(String::as_str) {
         Some("schemes") if args.len() >= 5 => &SCHEMES,
         Some("stiffness") if args.len() >= 5 => &STIFFNESS,
+        Some("tolerance") if args.len() >= 5 => &TOLERANCES,
         _ => {
             eprintln!("{usage}");
             std::process::exit(2);
@@ -159,7 +202,10 @@ fn compare<S: Space>(config: &Config, rows: &[Row], plan: &Plan) {
                 line += &format!(" [{:.1}]", settling.viscosity);
             }
             let m = shear(&mut sim, start + plan.settle + plan.window);
-            line += &format!(" {:.1}", m.viscosity);
+            match m.failure {
+                Some(ref why) => line += &format!(" unstable({why})"),
+                None => line += &format!(" {:.1}", m.viscosity),
+            }
             table[k].push(m);
         }
         println!("{line}");
@@ -206,12 +252,22 @@ fn compare<S: Space>(config: &Config, rows: &[Row], plan: &Plan) {
 
 /// Shears to strain `end`; η_r = σ̃ Δt / Δγ and the time-averaged frictional fraction of the
 /// contacts over the way.
+/// A row whose step fails (an explicit step beyond its stability) reports the failure and a
+/// NaN viscosity instead of ending the comparison.
 fn shear<S: Space>(sim: &mut Simulation<S>, end: f64) -> Window {
     let clock = std::time::Instant::now();
     let (g0, t0, s0) = (sim.strain, sim.time, sim.step);
     let mut frictional_time = 0.0;
     while sim.strain < end - 1e-12 {
-        sim.compute().expect("a stable step");
+        if let Err(e) = sim.compute() {
+            return Window {
+                viscosity: f64::NAN,
+                frictional: f64::NAN,
+                steps: sim.step - s0,
+                seconds: clock.elapsed().as_secs_f64(),
+                failure: Some(e.to_string()),
+            };
+        }
         let contacts = sim.state.contacts.len();
         let fraction = if contacts == 0 {
             0.0
@@ -229,5 +285,6 @@ fn shear<S: Space>(sim: &mut Simulation<S>, end: f64) -> Window {
         frictional: frictional_time / elapsed.max(1e-300),
         steps: sim.step - s0,
         seconds: clock.elapsed().as_secs_f64(),
+        failure: None,
     }
 }

@@ -135,8 +135,16 @@ pub struct Config {
     pub one_body_stresslet: bool,
     /// Lubrication regularisation δ (reduced gap), also sets the contact dashpot values.
     pub delta: f64,
-    /// Largest non-affine displacement per step (a units).
+    /// Largest non-affine displacement per step (a units). Set directly, or through
+    /// `tolerance`; give one of the two.
     pub disp_max: f64,
+    /// Accuracy asked for: the relative error of the time-averaged η_r against the converged
+    /// (step → 0) answer, for example `0.003`. [`Config::set_tolerance`] (and a scene file's
+    /// `tolerance` key) sets `disp_max` from it through the measured error model
+    /// [`disp_max_for_tolerance`] (implicit springs only; the measurements are in
+    /// apps/suspension/docs/tolerance). `run.toml` records both.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<f64>,
     /// Stability cap of the explicit spring integration: `dt ≤ dt_stability / λ`, with λ the
     /// largest contact relaxation rate `k ā / (dashpot + reduced drag)`.
     pub dt_stability: f64,
@@ -199,6 +207,7 @@ impl Default for Config {
             one_body_stresslet: false,
             delta: 1e-3,
             disp_max: 1e-3,
+            tolerance: None,
             dt_stability: 0.5,
             implicit_springs: true,
             skin: 1.0,
@@ -210,6 +219,27 @@ impl Default for Config {
             max_wall: None,
         }
     }
+}
+
+/// The implicit scheme's relative error in the time-averaged η_r per unit `disp_max`, in 2D
+/// and in 3D: the scheme is first order, so the error grows in proportion to the step. Each is
+/// the largest measured over the states of its dimension by paired windows against the
+/// converged explicit scheme (apps/suspension/docs/tolerance).
+pub const ETA_ERROR_PER_DISP_MAX: [f64; 2] = [2.3, 0.8];
+
+/// The tolerances offered: below the smallest the step would be far below what has been
+/// measured; above the largest the first-order model has not been checked.
+pub const TOLERANCE_RANGE: (f64, f64) = (1e-4, 2e-2);
+
+/// The step bound `disp_max` expected to deliver a relative η_r error of `tolerance` in
+/// dimension `dim` ([`ETA_ERROR_PER_DISP_MAX`]).
+pub fn disp_max_for_tolerance(dim: usize, tolerance: f64) -> f64 {
+    let per_step = if dim == 2 {
+        ETA_ERROR_PER_DISP_MAX[0]
+    } else {
+        ETA_ERROR_PER_DISP_MAX[1]
+    };
+    tolerance / per_step
 }
 
 /// Largest φ for which the initial configuration is guaranteed (2D, 3D).
@@ -272,7 +302,26 @@ impl Config {
 
     /// Parses a TOML text; a `version` key (as written in `run.toml`) is ignored.
     pub fn from_toml_str(text: &str) -> Result<Config, SimError> {
-        Self::from_table(Self::table(text)?)
+        let table = Self::table(text)?;
+        if table.contains_key("tolerance") && table.contains_key("disp_max") {
+            return Err(bad(
+                "tolerance",
+                "give either tolerance (the accuracy wanted) or disp_max (the step bound), not \
+                 both",
+            ));
+        }
+        let mut config = Self::from_table(table)?;
+        if let Some(t) = config.tolerance {
+            config.set_tolerance(t);
+        }
+        Ok(config)
+    }
+
+    /// Asks for a relative η_r error of `tolerance`: sets `disp_max` by the error model of
+    /// this dimension (set `dim` first).
+    pub fn set_tolerance(&mut self, tolerance: f64) {
+        self.tolerance = Some(tolerance);
+        self.disp_max = disp_max_for_tolerance(self.dim, tolerance);
     }
 
     /// Parses a `run.toml`, which lists every key: a key missing there was not yet a key when
@@ -397,6 +446,34 @@ impl Config {
             return Err(bad("relaxation_time", "must be finite"));
         }
         positive("delta", self.delta)?;
+        if let Some(t) = self.tolerance {
+            let (lo, hi) = TOLERANCE_RANGE;
+            if !(t.is_finite() && (lo..=hi).contains(&t)) {
+                return Err(bad(
+                    "tolerance",
+                    format!("must be in [{lo}, {hi}] (a relative error of η_r), got {t}"),
+                ));
+            }
+            let derived = disp_max_for_tolerance(self.dim, t);
+            if (self.disp_max - derived).abs() > 1e-9 * derived {
+                return Err(bad(
+                    "tolerance",
+                    format!(
+                        "{t} asks for disp_max {derived:e} in {}D, but disp_max is {:e}: set it \
+                         with Config::set_tolerance (or, resuming, it was recorded by a version \
+                         with another error model: resume with that version)",
+                        self.dim, self.disp_max
+                    ),
+                ));
+            }
+            if !self.implicit_springs {
+                return Err(bad(
+                    "tolerance",
+                    "is calibrated for the implicit springs; with the explicit springs give \
+                     disp_max (and dt_stability) instead",
+                ));
+            }
+        }
         positive("disp_max", self.disp_max)?;
         positive("dt_stability", self.dt_stability)?;
         positive("skin", self.skin)?;
@@ -474,6 +551,92 @@ impl Config {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_tolerance_sets_the_step_by_the_error_model_of_its_dimension() {
+        for (dim, per_step) in [
+            (2, ETA_ERROR_PER_DISP_MAX[0]),
+            (3, ETA_ERROR_PER_DISP_MAX[1]),
+        ] {
+            let mut c = Config {
+                dim,
+                phi: 0.5,
+                stress: Some(1.0),
+                ..Config::default()
+            };
+            c.set_tolerance(per_step * 2e-3);
+            c.validate().unwrap();
+            assert!((c.disp_max - 2e-3).abs() < 1e-15, "{dim}D");
+            let text = format!(
+                "dim = {dim}\nphi = 0.5\nstress = 1\ntolerance = {}\n",
+                per_step * 2e-3
+            );
+            assert_eq!(
+                Config::from_toml_str(&text).unwrap(),
+                c,
+                "{dim}D scene file"
+            );
+        }
+    }
+
+    #[test]
+    fn tolerance_and_disp_max_together_are_refused_with_the_key_named() {
+        let e = Config::from_toml_str("stress = 1\ntolerance = 0.003\ndisp_max = 0.001\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("tolerance") && e.contains("not both"), "{e}");
+    }
+
+    #[test]
+    fn tolerances_outside_the_calibrated_range_or_with_explicit_springs_are_refused() {
+        let base = Config {
+            stress: Some(1.0),
+            ..Config::default()
+        };
+        for t in [0.0, -1e-3, 5e-5, 0.1, f64::NAN] {
+            let mut c = base.clone();
+            c.set_tolerance(t);
+            let e = c.validate().unwrap_err().to_string();
+            assert!(e.contains("tolerance"), "{t}: {e}");
+        }
+        let mut explicit = Config {
+            implicit_springs: false,
+            ..base.clone()
+        };
+        explicit.set_tolerance(3e-3);
+        let e = explicit.validate().unwrap_err().to_string();
+        assert!(e.contains("implicit springs"), "{e}");
+        // A tolerance whose step was not derived from it (set as a bare field) is caught.
+        let bare = Config {
+            tolerance: Some(3e-3),
+            ..base
+        };
+        let e = bare.validate().unwrap_err().to_string();
+        assert!(e.contains("set_tolerance"), "{e}");
+    }
+
+    #[test]
+    fn run_toml_records_the_tolerance_and_the_step_it_set() {
+        let mut c = Config {
+            stress: Some(1.0),
+            ..Config::default()
+        };
+        c.set_tolerance(3e-3);
+        let c = c.resolved();
+        let text = c.to_run_toml().unwrap();
+        assert!(text.contains("tolerance = 0.003"), "{text}");
+        let back = Config::from_run_toml(&text).unwrap();
+        assert_eq!(back, c);
+        back.validate().unwrap();
+        // A step recorded by another error model is not silently replaced on resume.
+        let edited = text.replace(&format!("disp_max = {}", c.disp_max), "disp_max = 0.0007");
+        assert_ne!(edited, text);
+        let e = Config::from_run_toml(&edited)
+            .unwrap()
+            .validate()
+            .unwrap_err();
+        assert!(e.to_string().contains("another error model"), "{e}");
+    }
 
     #[test]
     fn toml_round_trip_keeps_every_value() {

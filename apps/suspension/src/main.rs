@@ -139,9 +139,13 @@ struct RunArgs {
     /// Normal stiffness k_n (default 1000 σ̃/(6π)).
     #[arg(long)]
     kn: Option<f64>,
-    /// Largest non-affine displacement per step.
-    #[arg(long = "disp-max")]
+    /// Largest non-affine displacement per step (default 1e-3).
+    #[arg(long = "disp-max", conflicts_with = "tolerance")]
     disp_max: Option<f64>,
+    /// Accuracy wanted instead of a step bound: the relative error of the time-averaged η_r,
+    /// e.g. 0.003 (sets disp_max from the measured error model; implicit springs only).
+    #[arg(long, allow_negative_numbers = true)]
+    tolerance: Option<f64>,
     /// Contact springs by explicit Euler, as the reference simulator (default: implicit, by
     /// linearised backward Euler, with no spring stability bound on the step).
     #[arg(long = "explicit-springs")]
@@ -240,6 +244,10 @@ fn build_config(a: &RunArgs) -> Result<Config> {
     }
     if let Some(v) = a.disp_max {
         c.disp_max = v;
+        c.tolerance = None;
+    }
+    if let Some(v) = a.tolerance {
+        c.tolerance = Some(v);
     }
     if a.explicit_springs {
         c.implicit_springs = false;
@@ -261,6 +269,10 @@ fn build_config(a: &RunArgs) -> Result<Config> {
     }
     if let Some(v) = a.max_wall {
         c.max_wall = Some(v);
+    }
+    // Last, so that the step follows the dimension however the two were given.
+    if let Some(t) = c.tolerance {
+        c.set_tolerance(t);
     }
     c.validate()?;
     // Refused here, before any work: the summary averages the frames at or past the
