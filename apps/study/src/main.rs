@@ -68,8 +68,8 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "study-quick")]
         out: PathBuf,
-        /// Parallel runs.
-        #[arg(long, default_value_t = 2)]
+        /// Parallel runs (at least 1).
+        #[arg(long, default_value_t = 2, value_parser = parse_jobs)]
         jobs: usize,
     },
     /// The paper's campaign (days of CPU at N = 2000 / 500, 10 strain units): resumable, rerun to continue.
@@ -77,8 +77,8 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "study-full")]
         out: PathBuf,
-        /// Parallel runs.
-        #[arg(long, default_value_t = 2)]
+        /// Parallel runs (at least 1).
+        #[arg(long, default_value_t = 2, value_parser = parse_jobs)]
         jobs: usize,
         /// Where the points run: local (this machine, --jobs at a time) or slurm (one job array
         /// per sweep; the output folder must be on storage every node sees).
@@ -177,8 +177,8 @@ struct CommonArgs {
     #[arg(long, default_value_t = 0.01)]
     frame_every: f64,
     /// Simulator fidelity: drag, normal, full (the reference model, 5–10× the cost of drag).
-    #[arg(long, default_value = "full")]
-    fidelity: String,
+    #[arg(long, value_enum, default_value = "full")]
+    fidelity: suspension::Fidelity,
     /// Strain dropped from averages.
     #[arg(long, default_value_t = 1.0)]
     transient: f64,
@@ -189,10 +189,14 @@ struct CommonArgs {
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// The simulator's step bound (its accuracy setting; default: the simulator's own).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "tolerance")]
     disp_max: Option<f64>,
-    /// Simulations run at the same time.
-    #[arg(long, default_value_t = 2)]
+    /// The simulator's accuracy as the relative η_r error wanted (e.g. 0.003), instead of
+    /// --disp-max.
+    #[arg(long)]
+    tolerance: Option<f64>,
+    /// Simulations run at the same time (at least 1).
+    #[arg(long, default_value_t = 2, value_parser = parse_jobs)]
     jobs: usize,
 }
 
@@ -201,11 +205,12 @@ impl CommonArgs {
         SweepSettings {
             strain: self.strain,
             frame_every: self.frame_every,
-            fidelity: self.fidelity.clone(),
+            fidelity: self.fidelity,
             transient: self.transient,
             triangles: self.triangles,
             seed: self.seed,
             disp_max: self.disp_max,
+            tolerance: self.tolerance,
         }
     }
 }
@@ -231,8 +236,27 @@ struct BoundaryArgs {
     out: PathBuf,
 }
 
-fn main() -> Result<()> {
-    let cli = Cli::parse();
+/// `--jobs`: a count of parallel runs, at least one.
+fn parse_jobs(text: &str) -> Result<usize, String> {
+    match text.parse::<usize>() {
+        Ok(0) => Err("0 runs at a time would never finish; give at least 1".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(format!("not a count of runs: {e}")),
+    }
+}
+
+/// Errors are printed on one line, the causes after the message (`study: what: why`).
+fn main() -> std::process::ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("study: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Network {
             run_dir,

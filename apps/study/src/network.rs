@@ -171,15 +171,9 @@ fn write_file(path: &Path, text: &str) -> Result<(), NetworkError> {
     write_atomic(path, text.as_bytes()).map_err(io_err(path))
 }
 
-/// Writes `path` through a temporary sibling (`NAME.tmp`) and a rename, so that a killed
-/// process never leaves a partial file under the final name.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let mut name = path.file_name().unwrap_or_default().to_os_string();
-    name.push(".tmp");
-    let tmp = path.with_file_name(name);
-    std::fs::write(&tmp, bytes)?;
-    std::fs::rename(&tmp, path)
-}
+/// Every output file of the study is written through the simulator's atomic writer (temporary
+/// sibling, fsync, rename).
+pub use suspension::output::write_file_atomically as write_atomic;
 
 /// [`write_atomic`] of a text, its error a message naming the file (for the commands whose
 /// errors are plain messages: `tradeoff`, `paired`).

@@ -26,11 +26,12 @@ pub fn quick() -> Vec<PresetSweep> {
     let settings = SweepSettings {
         strain: 4.0,
         frame_every: 0.02,
-        fidelity: "drag".into(),
+        fidelity: suspension::Fidelity::Drag,
         transient: 1.0,
         triangles: false,
         seed: 1,
         disp_max: None,
+        tolerance: None,
     };
     let states = grid(&[2], &[0.78], &QUICK_STRESSES, &[300, 150]);
     vec![PresetSweep {
@@ -60,11 +61,12 @@ pub fn full() -> Vec<PresetSweep> {
     let settings = SweepSettings {
         strain: CAMPAIGN_STRAIN,
         frame_every: 0.01,
-        fidelity: "full".into(),
+        fidelity: suspension::Fidelity::Full,
         transient: 1.0,
         triangles: false,
         seed: 1,
         disp_max: Some(CAMPAIGN_DISP_MAX),
+        tolerance: None,
     };
     vec![
         PresetSweep {

@@ -35,15 +35,7 @@ pub fn suspension_config(
     point: &StatePoint,
     settings: &SweepSettings,
 ) -> Result<suspension::Config, String> {
-    let fidelity: suspension::Fidelity = serde_json::from_value(serde_json::Value::String(
-        settings.fidelity.clone(),
-    ))
-    .map_err(|_| {
-        format!(
-            "unknown fidelity `{}` (expected drag, normal or full)",
-            settings.fidelity
-        )
-    })?;
+    let fidelity = settings.fidelity;
     let config = suspension::Config {
         dim: point.dim,
         particles: point.particles,
@@ -57,10 +49,16 @@ pub fn suspension_config(
         transient: settings.transient,
         ..suspension::Config::default()
     };
-    let config = suspension::Config {
+    let mut config = suspension::Config {
         disp_max: settings.disp_max.unwrap_or(config.disp_max),
         ..config
     };
+    if let Some(t) = settings.tolerance {
+        if settings.disp_max.is_some() {
+            return Err("give either a tolerance or disp_max, not both".into());
+        }
+        config.set_tolerance(t);
+    }
     config.validate().map_err(|e| e.to_string())?;
     if settings.transient > settings.strain {
         // Refused before any point runs: each would simulate, then have no frame to average.
@@ -78,15 +76,16 @@ impl Simulator for SuspensionSimulator {
             "suspension {} (fidelity `{}`{}; Critical Load Model, mu = 1{}), strain {}, frames every {}",
             env!("CARGO_PKG_VERSION"),
             settings.fidelity,
-            match settings.fidelity.as_str() {
-                "drag" => ": one-body Stokes drag, no lubrication",
-                "normal" => ": drag + squeeze lubrication",
-                "full" => ": drag + squeeze, shear and rotation lubrication",
-                _ => "",
+            match settings.fidelity {
+                suspension::Fidelity::Drag => ": one-body Stokes drag, no lubrication",
+                suspension::Fidelity::Normal => ": drag + squeeze lubrication",
+                suspension::Fidelity::Full => ": drag + squeeze, shear and rotation lubrication",
             },
-            settings
-                .disp_max
-                .map_or(String::new(), |d| format!("; disp_max {d}")),
+            match (settings.disp_max, settings.tolerance) {
+                (Some(d), _) => format!("; disp_max {d}"),
+                (None, Some(t)) => format!("; tolerance {t}"),
+                (None, None) => String::new(),
+            },
             settings.strain,
             settings.frame_every
         )

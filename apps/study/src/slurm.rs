@@ -708,7 +708,8 @@ pub fn sweep_on_slurm(
         let d = sweep.point_dir(&sweep.manifest.points[k]);
         std::fs::create_dir_all(&d).map_err(io(&d))?;
         let m = d.join(QUEUED);
-        std::fs::write(&m, format!("{submit_name} {i}\n")).map_err(io(&m))?;
+        crate::network::write_atomic(&m, format!("{submit_name} {i}\n").as_bytes())
+            .map_err(io(&m))?;
     }
     let unmark = || {
         for &k in &plan.points {
@@ -743,7 +744,7 @@ pub fn sweep_on_slurm(
             let id = line.split(';').next().unwrap_or("").trim().to_string();
             if job.is_none() && !id.is_empty() && id.chars().all(|c| c.is_ascii_digit()) {
                 let p = submit_dir.join(JOB_ID);
-                std::fs::write(&p, format!("{id}\n")).map_err(io(&p))?;
+                crate::network::write_atomic(&p, format!("{id}\n").as_bytes()).map_err(io(&p))?;
                 println!("{id}");
                 eprintln!(
                     "submitted Slurm job {id}: {} task(s) for {} of {total} points{}; \
@@ -906,11 +907,12 @@ mod tests {
         SweepSettings {
             strain: 0.1,
             frame_every: 0.05,
-            fidelity: "drag".into(),
+            fidelity: suspension::Fidelity::Drag,
             transient: 0.0,
             triangles: false,
             seed: 1,
             disp_max: None,
+            tolerance: None,
         }
     }
 

@@ -81,8 +81,8 @@ pub struct SweepSettings {
     pub strain: f64,
     /// Strain between frames.
     pub frame_every: f64,
-    /// Simulator fidelity (`drag`, `normal`, `full`).
-    pub fidelity: String,
+    /// Simulator fidelity.
+    pub fidelity: suspension::Fidelity,
     /// Strain dropped from averages as the transient.
     pub transient: f64,
     /// Fill triangles in the persistence computation.
@@ -92,6 +92,10 @@ pub struct SweepSettings {
     /// The simulator's step bound (`disp_max`), when not its default: the accuracy setting.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub disp_max: Option<f64>,
+    /// The simulator's accuracy asked as a relative η_r error (`tolerance`), instead of
+    /// `disp_max`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<f64>,
 }
 
 impl Default for SweepSettings {
@@ -99,11 +103,12 @@ impl Default for SweepSettings {
         SweepSettings {
             strain: 20.0,
             frame_every: 0.01,
-            fidelity: "full".into(),
+            fidelity: suspension::Fidelity::Full,
             transient: 1.0,
             triangles: false,
             seed: 1,
             disp_max: None,
+            tolerance: None,
         }
     }
 }
@@ -383,7 +388,7 @@ impl Sweep {
         }
         let result = self.run_point_inner(point, &dir, sim, progress);
         if let Err(e) = &result {
-            let _ = std::fs::write(dir.join(FAILED), e.to_string());
+            let _ = crate::network::write_atomic(&dir.join(FAILED), e.to_string().as_bytes());
         }
         result
     }
@@ -415,16 +420,21 @@ impl Sweep {
             if let SimOutcome::Jammed { strain } = ended {
                 // Before `sim.done`, so that a point with `sim.done` always says which it was.
                 let m = dir.join(JAMMED);
-                std::fs::write(&m, format!("jammed at strain {strain}\n")).map_err(io(&m))?;
+                crate::network::write_atomic(&m, format!("jammed at strain {strain}\n").as_bytes())
+                    .map_err(io(&m))?;
             }
             let m = dir.join(SIM_DONE);
-            std::fs::write(&m, sim.describe(&self.manifest.settings)).map_err(io(&m))?;
+            crate::network::write_atomic(&m, sim.describe(&self.manifest.settings).as_bytes())
+                .map_err(io(&m))?;
         }
         if let Ok(jammed) = std::fs::read_to_string(dir.join(JAMMED)) {
             // No steady state past the transient to analyse: the outcome is the result.
             let m = dir.join(DONE);
-            std::fs::write(&m, format!("{}: recorded, no network\n", jammed.trim()))
-                .map_err(io(&m))?;
+            crate::network::write_atomic(
+                &m,
+                format!("{}: recorded, no network\n", jammed.trim()).as_bytes(),
+            )
+            .map_err(io(&m))?;
             return Ok(PointOutcome::Jammed);
         }
         let net_err = |message: String| SweepError::Network {
@@ -436,7 +446,7 @@ impl Sweep {
         analyse_and_write(&run, &dir.join("network"), &self.network_options(false))
             .map_err(|e| net_err(e.to_string()))?;
         let m = dir.join(DONE);
-        std::fs::write(&m, "simulation and network complete\n").map_err(io(&m))?;
+        crate::network::write_atomic(&m, b"simulation and network complete\n").map_err(io(&m))?;
         Ok(outcome)
     }
 
@@ -584,7 +594,7 @@ impl Sweep {
             }
         }
         let path = self.dir.join("summary.csv");
-        std::fs::write(&path, s).map_err(io(&path))?;
+        crate::network::write_atomic(&path, s.as_bytes()).map_err(io(&path))?;
         Ok(path)
     }
 }

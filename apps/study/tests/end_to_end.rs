@@ -12,11 +12,12 @@ fn a_tiny_real_sweep_produces_every_file_and_resumes_a_killed_run() {
     let settings = SweepSettings {
         strain: 0.1,
         frame_every: 0.05,
-        fidelity: "drag".into(),
+        fidelity: suspension::Fidelity::Drag,
         transient: 0.0,
         triangles: false,
         seed: 11,
         disp_max: None,
+        tolerance: None,
     };
     let sweep = Sweep::create_or_extend(
         dir.path(),
@@ -90,11 +91,12 @@ fn a_real_point_that_jams_is_done_as_jammed_and_run_point_exits_zero() {
     let settings = SweepSettings {
         strain: 0.3,
         frame_every: 0.01,
-        fidelity: "drag".into(),
+        fidelity: suspension::Fidelity::Drag,
         transient: 0.0,
         triangles: false,
         seed: 1,
         disp_max: None,
+        tolerance: None,
     };
     let sweep = Sweep::create_or_extend(
         dir.path(),
@@ -134,11 +136,12 @@ fn a_sweep_whose_transient_is_beyond_its_strain_is_refused_up_front() {
     let settings = SweepSettings {
         strain: 0.1,
         frame_every: 0.05,
-        fidelity: "drag".into(),
+        fidelity: suspension::Fidelity::Drag,
         transient: 1.0,
         triangles: false,
         seed: 1,
         disp_max: None,
+        tolerance: None,
     };
     let point = study::sweep::StatePoint {
         index: 0,

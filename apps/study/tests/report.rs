@@ -15,11 +15,12 @@ fn report_of_a_tiny_sweep_has_every_figure() {
     let settings = SweepSettings {
         strain: 0.4,
         frame_every: 0.1,
-        fidelity: "synthetic".into(),
+        fidelity: suspension::Fidelity::Drag,
         transient: 0.1,
         triangles: false,
         seed: 3,
         disp_max: None,
+        tolerance: None,
     };
     let mut states = grid(&[2], &[0.78], &[1.0, 3.0, 10.0], &[36]);
     states.extend(grid(&[2], &[0.78], &[1.0, 10.0], &[16]));
@@ -88,11 +89,12 @@ fn report_without_sizes_or_rheology_says_what_is_missing() {
     let settings = SweepSettings {
         strain: 0.2,
         frame_every: 0.1,
-        fidelity: "synthetic".into(),
+        fidelity: suspension::Fidelity::Drag,
         transient: 0.0,
         triangles: false,
         seed: 3,
         disp_max: None,
+        tolerance: None,
     };
     let sweep = Sweep::create_or_extend(
         tmp.path(),

@@ -9,11 +9,12 @@ fn settings() -> SweepSettings {
     SweepSettings {
         strain: 0.3,
         frame_every: 0.1,
-        fidelity: "synthetic".into(),
+        fidelity: suspension::Fidelity::Drag,
         transient: 0.1,
         triangles: false,
         seed: 7,
         disp_max: None,
+        tolerance: None,
     }
 }
 
@@ -219,4 +220,39 @@ fn network_refuses_a_run_with_no_frame_past_the_transient_naming_its_folder() {
     };
     let avg = study::network::run_network(&run, &out, &opts).unwrap();
     assert_eq!(avg.conventions[0].frames, 1);
+}
+
+/// Command-line choices are checked before anything runs, and errors are one line.
+#[test]
+fn the_command_line_refuses_zero_jobs_an_unknown_fidelity_and_prints_errors_on_one_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("sweep");
+    let study = |args: &[&str]| {
+        let r = std::process::Command::new(env!("CARGO_BIN_EXE_study"))
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(!r.status.success(), "{args:?} must fail");
+        String::from_utf8_lossy(&r.stderr).into_owned()
+    };
+    let o = out.display().to_string();
+    let sweep = ["sweep", "--phi", "0.78", "--stress", "1", "--out", &o];
+    let err = study(&[&sweep[..], &["--jobs", "0"]].concat());
+    assert!(
+        err.contains("--jobs") && err.contains("at least 1"),
+        "{err}"
+    );
+    let err = study(&[&sweep[..], &["--fidelity", "fast"]].concat());
+    assert!(err.contains("fast") && err.contains("drag"), "{err}");
+    let err = study(&[&sweep[..], &["--disp-max", "1e-3", "--tolerance", "0.003"]].concat());
+    assert!(err.contains("--tolerance"), "{err}");
+    assert!(!out.exists(), "a refused command writes nothing");
+    // A failure past parsing: one line naming the command's error and its cause.
+    let missing = tmp.path().join("no-such-run");
+    let err = study(&["network", &missing.display().to_string()]);
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(
+        err.starts_with("study: ") && err.contains("no-such-run"),
+        "{err}"
+    );
 }

@@ -9,7 +9,7 @@ use crate::error::SimError;
 use crate::sparse_hydro::SolverMethod;
 
 /// Hydrodynamic model ("model only what a scene requires"; apps/suspension/docs/model.md).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Fidelity {
     /// One-body Stokes drag (plus the contact dashpots); no pair hydrodynamics.
@@ -28,6 +28,12 @@ impl Fidelity {
             Fidelity::Normal => "normal",
             Fidelity::Full => "full",
         }
+    }
+}
+
+impl std::fmt::Display for Fidelity {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
     }
 }
 

@@ -1089,8 +1089,12 @@ impl LfdemWriter {
             int: dir.join(format!("int_{name}.dat")),
             data: None,
         };
-        let par = BufWriter::new(File::create(&run.par).map_err(io_err(&run.par))?);
-        let int = BufWriter::new(File::create(&run.int).map_err(io_err(&run.int))?);
+        // Written under hidden names and renamed by `finish`, so that an export cut short
+        // never looks like a complete run.
+        let par_tmp = partial_name(&run.par);
+        let int_tmp = partial_name(&run.int);
+        let par = BufWriter::new(File::create(&par_tmp).map_err(io_err(&par_tmp))?);
+        let int = BufWriter::new(File::create(&int_tmp).map_err(io_err(&int_tmp))?);
         Ok(LfdemWriter {
             run,
             par,
@@ -1158,11 +1162,21 @@ impl LfdemWriter {
     pub fn finish(self) -> Result<LfdemRun> {
         let LfdemWriter { run, par, int, .. } = self;
         for (w, path) in [(par, &run.par), (int, &run.int)] {
-            let file = w.into_inner().map_err(|e| io_err(path)(e.into_error()))?;
-            file.sync_all().map_err(io_err(path))?;
+            let tmp = partial_name(path);
+            let file = w.into_inner().map_err(|e| io_err(&tmp)(e.into_error()))?;
+            file.sync_all().map_err(io_err(&tmp))?;
+            fs::rename(&tmp, path).map_err(io_err(path))?;
         }
         Ok(run)
     }
+}
+
+/// The hidden name a file is written under until it is complete.
+fn partial_name(path: &Path) -> PathBuf {
+    let mut name = std::ffi::OsString::from(".");
+    name.push(path.file_name().unwrap_or_default());
+    name.push(".partial");
+    path.with_file_name(name)
 }
 
 /// Writes `frames` as LF_DEM text files `par_NAME.dat` and `int_NAME.dat` in `dir` (created if

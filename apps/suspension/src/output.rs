@@ -150,20 +150,41 @@ pub fn read_rheology(path: &Path) -> Result<Vec<RheologyRow>, SimError> {
     Ok(rows)
 }
 
-/// Writes `text` to `path` through a temporary file and a rename (and fsync).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SimError> {
+/// Writes `bytes` to `path` so that a reader, or a run killed at any moment, never finds a
+/// partial file under that name: into a hidden sibling `.NAME.tmp`, synced to disk, then
+/// renamed over `path` (and the folder synced, so that the rename survives a crash). The one
+/// atomic writer of the simulator and the study.
+pub fn write_file_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let name = path
         .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
-    {
-        let mut f = fs::File::create(&tmp).map_err(|e| SimError::io(&tmp, e))?;
-        f.write_all(bytes).map_err(|e| SimError::io(&tmp, e))?;
-        f.sync_all().map_err(|e| SimError::io(&tmp, e))?;
+        .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file name"))?;
+    let mut tmp_name = std::ffi::OsString::from(".");
+    tmp_name.push(name);
+    tmp_name.push(".tmp");
+    let tmp = path.with_file_name(tmp_name);
+    let written = (|| {
+        let mut f = fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()
+    })();
+    if let Err(e) = written.and_then(|()| fs::rename(&tmp, path)) {
+        let _ = fs::remove_file(&tmp);
+        return Err(e);
     }
-    fs::rename(&tmp, path).map_err(|e| SimError::io(path, e))?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    // Best effort: not every file system lets a folder be opened and synced.
+    if let Ok(d) = fs::File::open(dir) {
+        let _ = d.sync_all();
+    }
     Ok(())
+}
+
+/// [`write_file_atomically`], its error naming the file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SimError> {
+    write_file_atomically(path, bytes).map_err(|e| SimError::io(path, e))
 }
 
 /// Keeps the header and the first `rows` rows of a rheology file (used by resume).

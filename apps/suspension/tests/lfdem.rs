@@ -536,6 +536,8 @@ fn frame_by_frame_writer_matches_and_a_cut_file_is_reported() {
         w.write(f).unwrap();
     }
     assert_eq!(w.frames_written(), 2);
+    // Until `finish`, nothing under the run's names: an interrupted export is no run.
+    assert!(find_runs(&tmp.path().join("stream")).unwrap().is_empty());
     // A frame that does not fit the header is refused without damaging the files.
     let mut odd = original[0].clone();
     odd.radii.pop();
