@@ -7,6 +7,15 @@ use std::process::ExitCode;
 use suspension::sparse_hydro::SolverMethod;
 use suspension::{Config, Fidelity, FrameFormat, FrictionBound, RunOutcome, RunSummary};
 
+/// Prints a line to stdout, ignoring a closed pipe (`suspension run … | head -1`): the
+/// run's results are its files, so a reader that stopped listening must not end it.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($arg)*);
+    }};
+}
+
 /// Exit status of a run that ended shear-jammed (`run`, `resume`).
 const EXIT_JAMMED: u8 = 3;
 /// Exit status of a run stopped by `--max-steps` / `--max-wall` (resumable).
@@ -49,8 +58,8 @@ enum Command {
         #[arg(long)]
         strain: Option<f64>,
         /// Fidelity of the runs (default full).
-        #[arg(long, value_parser = ["drag", "normal", "full"])]
-        fidelity: Option<String>,
+        #[arg(long, value_enum)]
+        fidelity: Option<Fidelity>,
         /// Output folder (state points under OUT/runs are kept and resumed).
         #[arg(long)]
         out: PathBuf,
@@ -117,8 +126,8 @@ struct RunArgs {
     seed: Option<u64>,
     /// Hydrodynamics: drag (one-body drag), normal (+ squeeze lubrication) or full
     /// (+ shear and rotation lubrication).
-    #[arg(long, value_parser = ["drag", "normal", "full"])]
-    fidelity: Option<String>,
+    #[arg(long, value_enum)]
+    fidelity: Option<Fidelity>,
     /// Lubrication range in reduced gap ξ = 2h/(a_i+a_j) (normal/full; default 0.5).
     #[arg(long = "xi-max")]
     xi_max: Option<f64>,
@@ -209,12 +218,8 @@ fn build_config(a: &RunArgs) -> Result<Config> {
     if let Some(v) = a.seed {
         c.seed = v;
     }
-    if let Some(v) = &a.fidelity {
-        c.fidelity = match v.as_str() {
-            "normal" => Fidelity::Normal,
-            "full" => Fidelity::Full,
-            _ => Fidelity::Drag,
-        };
+    if let Some(v) = a.fidelity {
+        c.fidelity = v;
     }
     if let Some(v) = a.xi_max {
         c.xi_max = v;
@@ -290,7 +295,7 @@ fn build_config(a: &RunArgs) -> Result<Config> {
 /// Prints the summary and returns the exit status its outcome calls for; a finished run with
 /// no frame past its transient is an error (nothing was averaged).
 fn report(s: &RunSummary, transient: f64) -> Result<ExitCode> {
-    println!(
+    say!(
         "{} {}D N={}: {} frames, {} steps, strain {:.4}, {:.1} s",
         s.outcome.as_str(),
         s.dim,
@@ -301,14 +306,14 @@ fn report(s: &RunSummary, transient: f64) -> Result<ExitCode> {
         s.wall_seconds
     );
     if s.outcome == RunOutcome::Jammed {
-        println!(
+        say!(
             "  eta_r = inf (jammed: the flow stopped at strain {:.4})",
             s.strain
         );
     } else if s.averaged_frames == 0 {
-        println!("  no frames after the transient (strain {transient}): nothing averaged");
+        say!("  no frames after the transient (strain {transient}): nothing averaged");
     } else {
-        println!(
+        say!(
             "  eta_r = {:.4}  <shear rate> = {:.4e}  contacts/particle = {:.3}  frictional = {:.1}%",
             s.viscosity,
             s.mean_shear_rate,
@@ -321,7 +326,7 @@ fn report(s: &RunSummary, transient: f64) -> Result<ExitCode> {
     } else {
         String::new()
     };
-    println!(
+    say!(
         "  overlap: {mean_overlap}max {:.2e} a  (kn = {:.4}, Coulomb bound: {})",
         s.max_overlap,
         s.kn,
@@ -331,7 +336,7 @@ fn report(s: &RunSummary, transient: f64) -> Result<ExitCode> {
             "|f_t| <= mu (f_n - F0)"
         }
     );
-    println!("  outputs in {}", s.dir.display());
+    say!("  outputs in {}", s.dir.display());
     match s.outcome {
         RunOutcome::Finished => {
             anyhow::ensure!(
@@ -345,7 +350,7 @@ fn report(s: &RunSummary, transient: f64) -> Result<ExitCode> {
         }
         RunOutcome::Jammed => Ok(ExitCode::from(EXIT_JAMMED)),
         RunOutcome::Stopped => {
-            println!(
+            say!(
                 "  stopped by a guard; `suspension resume {}` continues",
                 s.dir.display()
             );
@@ -366,7 +371,7 @@ fn resume_dir(dir: &Path, opts: &suspension::RunOptions) -> Result<(RunSummary, 
 fn validate(
     quick: bool,
     strain: Option<f64>,
-    fidelity: Option<String>,
+    fidelity: Option<Fidelity>,
     jobs: usize,
     report_only: bool,
     record: Option<&Path>,
@@ -384,11 +389,7 @@ fn validate(
         plan.transient = plan.transient.min(s / 3.0);
     }
     if let Some(f) = fidelity {
-        plan.fidelity = match f.as_str() {
-            "drag" => Fidelity::Drag,
-            "normal" => Fidelity::Normal,
-            _ => Fidelity::Full,
-        };
+        plan.fidelity = f;
     }
     let command: Vec<String> = std::env::args()
         .enumerate()
@@ -398,7 +399,7 @@ fn validate(
         Some(path) => {
             let r = read_record(&plan, path)
                 .with_context(|| format!("taking the finished points of {}", path.display()))?;
-            println!(
+            say!(
                 "{} finished points taken from {} (not run again)",
                 r.len(),
                 path.display()
@@ -413,7 +414,7 @@ fn validate(
     let (_, checks) = if report_only {
         let (results, checks) = report_finished(&plan, out, &command, &record)
             .with_context(|| format!("reporting from {}", out.display()))?;
-        println!("{} of {total} points finished", results.len());
+        say!("{} of {total} points finished", results.len());
         (results, checks)
     } else {
         validate(&plan, out, &command, jobs, &record, true, &mut |r| {
@@ -423,7 +424,7 @@ fn validate(
             } else {
                 format!("{:.3}", r.measured.viscosity)
             };
-            println!(
+            say!(
                 "[{done}/{total}] {}D N={} phi={} stress={}: eta_r = {eta}, frictional {:.1}%, \
              {:.0} s",
                 r.point.dim,
@@ -437,7 +438,7 @@ fn validate(
         .with_context(|| format!("validating into {}", out.display()))?
     };
     for c in &checks {
-        println!(
+        say!(
             "  {}: {} (target {}){}",
             c.name,
             c.measured,
@@ -449,7 +450,7 @@ fn validate(
             }
         );
     }
-    println!("  report in {}", out.join("validate.md").display());
+    say!("  report in {}", out.join("validate.md").display());
     Ok(())
 }
 

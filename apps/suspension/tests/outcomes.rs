@@ -354,3 +354,38 @@ fn the_binary_refuses_bad_plans_in_one_line_before_writing_anything() {
     assert_eq!(r.status.code(), Some(0), "{}", text(&r.stderr));
     fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn a_closed_stdout_does_not_end_or_fail_a_run() {
+    let d = tmp("cli-pipe");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_suspension"))
+        .args([
+            "run",
+            "--quiet",
+            "--particles",
+            "20",
+            "--phi",
+            "0.7",
+            "--stress",
+            "1",
+            "--strain",
+            "0.05",
+            "--transient",
+            "0",
+            "--fidelity",
+            "drag",
+            "--out",
+        ])
+        .arg(&d)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The reader goes away before the summary is printed (as `… | head -0` would).
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = text(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(d.join("rheology.csv").is_file(), "the run's files are there");
+}
