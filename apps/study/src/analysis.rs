@@ -7,7 +7,6 @@
 
 use crate::convert::{frame_graph_scaled, ConvertError, NetworkCounts};
 use graph_persistence::{persistence, Boundary, Diagram, Options, Order, Spanning};
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use suspension::frame::Frame;
 
@@ -238,16 +237,4 @@ pub fn analyse_frame(
         results,
         fabric: crate::fabric::frame_fabric(frame),
     })
-}
-
-/// All frames in parallel (rayon), in input order; the first error stops the run.
-pub fn analyse_frames(
-    frames: &[Frame],
-    opts: &AnalysisOptions,
-) -> Result<Vec<FrameResult>, AnalysisError> {
-    frames
-        .par_iter()
-        .enumerate()
-        .map(|(k, f)| analyse_frame(k, f, opts))
-        .collect()
 }

@@ -16,6 +16,7 @@ use crate::source::load_run;
 use crate::stats::{critical_fit_with_errors, CriticalInterval, FitPoint, Stat};
 use crate::sweep::{PointStatus, StatePoint, Sweep, SweepSettings};
 use graph_persistence::PeriodicBox;
+use ordered_float::OrderedFloat;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::collections::BTreeMap;
@@ -214,12 +215,11 @@ pub struct ReportSummary {
     pub notes: Vec<String>,
 }
 
-fn key_phi(phi: f64) -> String {
-    format!("{phi}")
-}
+/// A packing fraction as a map key, ordered numerically.
+type Phi = OrderedFloat<f64>;
 
-/// A series key: (dimension, φ as printed, N).
-type GroupKey = (usize, String, usize);
+/// A series key: (dimension, φ, N).
+type GroupKey = (usize, Phi, usize);
 /// One series: its key and its state points.
 type Group<'a> = (GroupKey, Vec<&'a PointData>);
 
@@ -227,7 +227,7 @@ type Group<'a> = (GroupKey, Vec<&'a PointData>);
 fn groups(points: &[PointData]) -> BTreeMap<GroupKey, Vec<&PointData>> {
     let mut g: BTreeMap<GroupKey, Vec<&PointData>> = BTreeMap::new();
     for p in points {
-        g.entry((p.point.dim, key_phi(p.point.phi), p.n()))
+        g.entry((p.point.dim, OrderedFloat(p.point.phi), p.n()))
             .or_default()
             .push(p);
     }
@@ -247,12 +247,12 @@ fn main_groups(points: &[PointData]) -> Vec<Group<'_>> {
     for k in g.keys() {
         *phis_of_n.entry((k.0, k.2)).or_default() += 1;
     }
-    let mut best: BTreeMap<(usize, String), Group> = BTreeMap::new();
+    let mut best: BTreeMap<(usize, Phi), Group> = BTreeMap::new();
     let score = |k: &GroupKey, v: &Vec<&PointData>| (v.len(), phis_of_n[&(k.0, k.2)], k.2);
     for (k, v) in g {
         let slot = best
-            .entry((k.0, k.1.clone()))
-            .or_insert_with(|| (k.clone(), v.clone()));
+            .entry((k.0, k.1))
+            .or_insert_with(|| (k, v.clone()));
         if score(&k, &v) > score(&slot.0, &slot.1) {
             *slot = (k, v);
         }
@@ -648,8 +648,8 @@ fn pick_2d_group(points: &[PointData]) -> Option<Group<'_>> {
         .into_iter()
         .filter(|(k, _)| k.0 == 2)
         .max_by(|a, b| {
-            let da = (a.0 .1.parse::<f64>().unwrap_or(0.0) - 0.79).abs();
-            let db = (b.0 .1.parse::<f64>().unwrap_or(0.0) - 0.79).abs();
+            let da = (a.0 .1 .0 - 0.79).abs();
+            let db = (b.0 .1 .0 - 0.79).abs();
             a.1.len().cmp(&b.1.len()).then(db.total_cmp(&da))
         })
 }
@@ -1107,7 +1107,7 @@ fn fig5_densities(points: &[PointData], out: &Path) -> Result<Vec<FigureEntry>, 
         hi: (hi * 1.05).max(1.0),
     };
     saved(&fig, out, "fig5_beta0_densities")?;
-    let phi_note = if key.1 == "0.79" {
+    let phi_note = if key.1 == OrderedFloat(0.79) {
         String::new()
     } else {
         format!(" The paper shows φ_A = 0.79; these data have φ_A = {} (the 2D φ with the most stresses).", key.1)
@@ -1427,10 +1427,10 @@ fn fig8_spanning(points: &[PointData], out: &Path) -> Result<Vec<FigureEntry>, S
 /// Boundary-study rows of every (dim, φ) with at least two sizes at a common stress.
 pub fn boundary_rows(points: &[PointData]) -> Vec<BoundaryRow> {
     let g = groups(points);
-    let mut by_dphi: BTreeMap<(usize, String), Vec<&PointData>> = BTreeMap::new();
+    let mut by_dphi: BTreeMap<(usize, Phi), Vec<&PointData>> = BTreeMap::new();
     for ((d, phi, _), v) in &g {
         by_dphi
-            .entry((*d, phi.clone()))
+            .entry((*d, *phi))
             .or_default()
             .extend(v.iter().copied());
     }
@@ -1552,9 +1552,9 @@ fn fig9_boundary(points: &[PointData], out: &Path) -> Result<Vec<FigureEntry>, S
                 .into(),
         );
     }
-    let mut by: BTreeMap<(usize, String), Vec<BoundaryRow>> = BTreeMap::new();
+    let mut by: BTreeMap<(usize, Phi), Vec<BoundaryRow>> = BTreeMap::new();
     for r in rows {
-        by.entry((r.dim, key_phi(r.phi))).or_default().push(r);
+        by.entry((r.dim, OrderedFloat(r.phi))).or_default().push(r);
     }
     let mut entries = Vec::new();
     for (i, ((d, phi), rs)) in by.iter().enumerate() {

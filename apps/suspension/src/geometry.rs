@@ -237,11 +237,6 @@ impl NeighborList {
         }
         self.abs_strain += dstrain.abs();
     }
-
-    /// Forces a rebuild at next use (e.g. after positions were replaced).
-    pub fn invalidate(&mut self) {
-        self.valid = false;
-    }
 }
 
 #[cfg(test)]

@@ -571,14 +571,6 @@ impl<S: Space> Checkpoint<S> {
     }
 }
 
-/// Reads the dimension recorded in a checkpoint without decoding the rest.
-pub fn checkpoint_dim(bytes: &[u8]) -> Option<usize> {
-    if bytes.len() < 16 || &bytes[..8] != MAGIC {
-        return None;
-    }
-    Some(u32::from_le_bytes(bytes[12..16].try_into().ok()?) as usize)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -458,11 +458,6 @@ impl<S: Space> Simulation<S> {
         self.solver.restart();
     }
 
-    /// Neighbour-list rebuild count.
-    pub fn neighbor_builds(&self) -> usize {
-        self.neighbors.builds
-    }
-
     /// Evaluates the current configuration: contacts, velocities, stress and shear rate.
     pub fn compute(&mut self) -> Result<(), SimError> {
         let clock = std::time::Instant::now();

@@ -100,19 +100,6 @@ pub enum SolveError {
     Backend(String),
 }
 
-/// Which variant of faer's sparse Cholesky runs (the symbolic analysis decides).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum FactorKind {
-    /// faer's flop-count heuristic.
-    Auto,
-    /// Column by column (good for very sparse factors).
-    Simplicial,
-    /// Dense supernodes (good when columns share their pattern, as the d×d blocks of a
-    /// particle do). The default: it measured fastest on the lubricated matrices.
-    #[default]
-    Supernodal,
-}
-
 /// Which linear solver [`SparseResistance::solve_with`] uses.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Method {
@@ -323,8 +310,6 @@ pub struct SparseResistance {
     dirty: bool,
     stats: FactorStats,
     order: Vec<u32>,
-    kind: FactorKind,
-    block_ordering: bool,
 }
 
 impl std::fmt::Debug for SparseResistance {
@@ -377,8 +362,6 @@ impl SparseResistance {
             dirty: true,
             stats: FactorStats::default(),
             order: Vec::new(),
-            kind: FactorKind::default(),
-            block_ordering: true,
         })
     }
 
@@ -401,26 +384,6 @@ impl SparseResistance {
     /// pattern-only pairs included).
     pub fn pair_blocks(&self) -> usize {
         self.blocks.len()
-    }
-
-    /// Chooses the Cholesky variant (takes effect at the next symbolic analysis).
-    pub fn set_factor_kind(&mut self, kind: FactorKind) {
-        if kind != self.kind {
-            self.kind = kind;
-            self.cache = None;
-            self.dirty = true;
-        }
-    }
-
-    /// Whether the fill-reducing ordering is computed on the particle graph and expanded to
-    /// the dofs (`true`, the default) or on the scalar pattern (takes effect at the next
-    /// symbolic analysis).
-    pub fn set_block_ordering(&mut self, on: bool) {
-        if on != self.block_ordering {
-            self.block_ordering = on;
-            self.cache = None;
-            self.dirty = true;
-        }
     }
 
     /// Counters of the Cholesky path.
@@ -757,21 +720,12 @@ impl SparseResistance {
             }
         }
         let pattern = SymbolicSparseColMatRef::new_checked(nd, nd, &col_ptr, None, &row_idx);
-        let (fwd, inv) = if self.block_ordering {
-            self.block_amd(&keys, &block_col)?
-        } else {
-            (Vec::new(), Vec::new())
-        };
-        let ordering = if self.block_ordering {
-            SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(&fwd, &inv, nd))
-        } else {
-            SymmetricOrdering::Amd
-        };
-        let threshold = match self.kind {
-            FactorKind::Auto => SupernodalThreshold::AUTO,
-            FactorKind::Simplicial => SupernodalThreshold::FORCE_SIMPLICIAL,
-            FactorKind::Supernodal => SupernodalThreshold::FORCE_SUPERNODAL,
-        };
+        // The fill-reducing ordering is computed on the particle graph and expanded to the
+        // dofs, and the factor is supernodal (the d×d blocks of a particle share their
+        // pattern): both measured fastest on the lubricated matrices.
+        let (fwd, inv) = self.block_amd(&keys, &block_col)?;
+        let ordering = SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(&fwd, &inv, nd));
+        let threshold = SupernodalThreshold::FORCE_SUPERNODAL;
         let symbolic = factorize_symbolic_cholesky(
             pattern,
             Side::Upper,

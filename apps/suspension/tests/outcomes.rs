@@ -387,5 +387,8 @@ fn a_closed_stdout_does_not_end_or_fail_a_run() {
     let err = text(&out.stderr);
     assert!(out.status.success(), "{err}");
     assert!(!err.contains("panicked"), "{err}");
-    assert!(d.join("rheology.csv").is_file(), "the run's files are there");
+    assert!(
+        d.join("rheology.csv").is_file(),
+        "the run's files are there"
+    );
 }
