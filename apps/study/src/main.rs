@@ -195,6 +195,11 @@ struct CommonArgs {
     /// --disp-max.
     #[arg(long)]
     tolerance: Option<f64>,
+    /// What a 2D stress is divided by when forces are scaled: `area` (the simulator's σ̃) or
+    /// `monolayer-depth` (F 2.8× larger in 2D: the published 2D figures' scale, for runs at
+    /// 2.8× the paper's 2D stresses).
+    #[arg(long, value_enum, default_value = "area")]
+    force_scale: study::convert::ForceScale,
     /// Simulations run at the same time (at least 1).
     #[arg(long, default_value_t = 2, value_parser = parse_jobs)]
     jobs: usize,
@@ -211,6 +216,7 @@ impl CommonArgs {
             seed: self.seed,
             disp_max: self.disp_max,
             tolerance: self.tolerance,
+            force_scale: self.force_scale,
         }
     }
 }

@@ -32,6 +32,7 @@ pub fn quick() -> Vec<PresetSweep> {
         seed: 1,
         disp_max: None,
         tolerance: None,
+        force_scale: Default::default(),
     };
     let states = grid(&[2], &[0.78], &QUICK_STRESSES, &[300, 150]);
     vec![PresetSweep {
@@ -47,16 +48,22 @@ pub const QUICK_STRESSES: [f64; 5] = [0.5, 1.0, 2.0, 5.0, 10.0];
 /// The paper's stresses.
 pub const PAPER_STRESSES: [f64; 8] = [0.1, 0.5, 1.0, 2.0, 5.0, 10.0, 50.0, 100.0];
 
+/// The paper's 2D stresses on this simulator's area scale: 2.8 × [`PAPER_STRESSES`]
+/// (the monolayer depth of apps/study/docs/force-scale), written out so that folder names and
+/// labels are exact.
+pub const PAPER_STRESSES_2D: [f64; 8] = [0.28, 1.4, 2.8, 5.6, 14.0, 28.0, 140.0, 280.0];
+
 /// `study full`: the paper's campaign at the `full` fidelity: 3D N = 500 at φ ∈ {0.50, 0.54,
 /// 0.56, 0.57} and 2D N = 2000 at φ_A ∈ {0.72, 0.76, 0.78, 0.79} (the paper's fractions), every
 /// paper stress, 10 strain units (the paper ran 20) with frames every 0.01; then the size
 /// study at σ̃ ∈ {1, 10, 100}: 3D φ = 0.56 at N = 1000 and 2000, 2D φ_A = 0.78 at N = 500,
 /// 1000 and 4000 (the report joins them with the main sweeps' points at the same state).
 /// 3D runs first: its points are the cheaper ones, so a campaign that runs for a few hours
-/// has whole 3D flow curves before the first 2D one. The 2D stresses are the paper's labels
-/// on this simulator's area scale; if the paper's 2D runs carried the reference simulator's
-/// older monolayer depth (apps/study/docs/force-scale: the likeliest reading), its state σ̃
-/// is this simulator's 2.8 σ̃, and 2D comparisons with its figures need both.
+/// has whole 3D flow curves before the first 2D one. The paper's 2D stresses and forces carry
+/// the reference simulator's older monolayer depth (apps/study/docs/force-scale: the only
+/// convention that reproduces its 2D force thresholds), so its 2D state σ̃ is this
+/// simulator's 2.8 σ̃: the 2D sweeps run at [`PAPER_STRESSES_2D`] and scale their forces by
+/// `monolayer-depth`. 3D needs neither.
 pub fn full() -> Vec<PresetSweep> {
     let settings = SweepSettings {
         strain: CAMPAIGN_STRAIN,
@@ -67,6 +74,11 @@ pub fn full() -> Vec<PresetSweep> {
         seed: 1,
         disp_max: Some(CAMPAIGN_DISP_MAX),
         tolerance: None,
+        force_scale: Default::default(),
+    };
+    let settings_2d = SweepSettings {
+        force_scale: crate::convert::ForceScale::MonolayerDepth,
+        ..settings.clone()
     };
     vec![
         PresetSweep {
@@ -76,8 +88,8 @@ pub fn full() -> Vec<PresetSweep> {
         },
         PresetSweep {
             name: "sweep-2d",
-            settings: settings.clone(),
-            states: grid(&[2], &[0.72, 0.76, 0.78, 0.79], &PAPER_STRESSES, &[2000]),
+            settings: settings_2d.clone(),
+            states: grid(&[2], &[0.72, 0.76, 0.78, 0.79], &PAPER_STRESSES_2D, &[2000]),
         },
         PresetSweep {
             name: "size-3d",
@@ -86,8 +98,8 @@ pub fn full() -> Vec<PresetSweep> {
         },
         PresetSweep {
             name: "size-2d",
-            settings,
-            states: grid(&[2], &[0.78], &SIZE_STRESSES, &[500, 1000, 4000]),
+            settings: settings_2d,
+            states: grid(&[2], &[0.78], &SIZE_STRESSES_2D, &[500, 1000, 4000]),
         },
     ]
 }
@@ -103,3 +115,33 @@ pub const CAMPAIGN_STRAIN: f64 = 10.0;
 
 /// The stresses of the campaign's size study.
 pub const SIZE_STRESSES: [f64; 3] = [1.0, 10.0, 100.0];
+
+/// The size study's 2D stresses: 2.8 × [`SIZE_STRESSES`], as [`PAPER_STRESSES_2D`].
+pub const SIZE_STRESSES_2D: [f64; 3] = [2.8, 28.0, 280.0];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::convert::{ForceScale, MONOLAYER_DEPTH};
+
+    #[test]
+    fn the_2d_stresses_are_the_papers_times_the_monolayer_depth() {
+        for (a, b) in PAPER_STRESSES_2D
+            .iter()
+            .zip(PAPER_STRESSES)
+            .chain(SIZE_STRESSES_2D.iter().zip(SIZE_STRESSES))
+        {
+            assert!((a / b - MONOLAYER_DEPTH).abs() < 1e-12, "{a} vs {b}");
+        }
+        for p in full() {
+            let dim = p.states[0].0;
+            assert!(p.states.iter().all(|s| s.0 == dim));
+            let want = if dim == 2 {
+                ForceScale::MonolayerDepth
+            } else {
+                ForceScale::Area
+            };
+            assert_eq!(p.settings.force_scale, want, "{}", p.name);
+        }
+    }
+}

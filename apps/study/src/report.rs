@@ -250,9 +250,7 @@ fn main_groups(points: &[PointData]) -> Vec<Group<'_>> {
     let mut best: BTreeMap<(usize, Phi), Group> = BTreeMap::new();
     let score = |k: &GroupKey, v: &Vec<&PointData>| (v.len(), phis_of_n[&(k.0, k.2)], k.2);
     for (k, v) in g {
-        let slot = best
-            .entry((k.0, k.1))
-            .or_insert_with(|| (k, v.clone()));
+        let slot = best.entry((k.0, k.1)).or_insert_with(|| (k, v.clone()));
         if score(&k, &v) > score(&slot.0, &slot.1) {
             *slot = (k, v);
         }

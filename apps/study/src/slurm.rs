@@ -913,6 +913,7 @@ mod tests {
             seed: 1,
             disp_max: None,
             tolerance: None,
+            force_scale: Default::default(),
         }
     }
 

@@ -96,6 +96,15 @@ pub struct SweepSettings {
     /// `disp_max`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tolerance: Option<f64>,
+    /// What a 2D stress is divided by when the network's forces are scaled
+    /// (apps/study/docs/force-scale): `monolayer-depth` for sweeps run at 2.8× the paper's 2D
+    /// stress labels, so that their forces sit on the paper's scale.
+    #[serde(default, skip_serializing_if = "is_area")]
+    pub force_scale: crate::convert::ForceScale,
+}
+
+fn is_area(scale: &crate::convert::ForceScale) -> bool {
+    *scale == crate::convert::ForceScale::Area
 }
 
 impl Default for SweepSettings {
@@ -109,6 +118,7 @@ impl Default for SweepSettings {
             seed: 1,
             disp_max: None,
             tolerance: None,
+            force_scale: crate::convert::ForceScale::Area,
         }
     }
 }
@@ -346,6 +356,7 @@ impl Sweep {
         NetworkOptions {
             analysis: crate::analysis::AnalysisOptions {
                 triangles: self.manifest.settings.triangles,
+                force_scale: self.manifest.settings.force_scale,
                 ..Default::default()
             },
             transient: self.manifest.settings.transient,

@@ -18,6 +18,7 @@ fn a_tiny_real_sweep_produces_every_file_and_resumes_a_killed_run() {
         seed: 11,
         disp_max: None,
         tolerance: None,
+        force_scale: Default::default(),
     };
     let sweep = Sweep::create_or_extend(
         dir.path(),
@@ -97,6 +98,7 @@ fn a_real_point_that_jams_is_done_as_jammed_and_run_point_exits_zero() {
         seed: 1,
         disp_max: None,
         tolerance: None,
+        force_scale: Default::default(),
     };
     let sweep = Sweep::create_or_extend(
         dir.path(),
@@ -142,6 +144,7 @@ fn a_sweep_whose_transient_is_beyond_its_strain_is_refused_up_front() {
         seed: 1,
         disp_max: None,
         tolerance: None,
+        force_scale: Default::default(),
     };
     let point = study::sweep::StatePoint {
         index: 0,

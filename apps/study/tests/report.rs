@@ -21,6 +21,7 @@ fn report_of_a_tiny_sweep_has_every_figure() {
         seed: 3,
         disp_max: None,
         tolerance: None,
+        force_scale: Default::default(),
     };
     let mut states = grid(&[2], &[0.78], &[1.0, 3.0, 10.0], &[36]);
     states.extend(grid(&[2], &[0.78], &[1.0, 10.0], &[16]));
@@ -95,6 +96,7 @@ fn report_without_sizes_or_rheology_says_what_is_missing() {
         seed: 3,
         disp_max: None,
         tolerance: None,
+        force_scale: Default::default(),
     };
     let sweep = Sweep::create_or_extend(
         tmp.path(),

@@ -15,6 +15,7 @@ fn settings() -> SweepSettings {
         seed: 7,
         disp_max: None,
         tolerance: None,
+        force_scale: Default::default(),
     }
 }
 
