@@ -25,8 +25,6 @@ use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 
 /// Manifest file name.
 pub const MANIFEST: &str = "manifest.json";
@@ -485,42 +483,43 @@ impl Sweep {
             .filter(|p| !self.status(p).is_complete())
             .map(|p| p.index)
             .collect();
-        let next = AtomicUsize::new(0);
-        let failures = Mutex::new(Vec::<String>::new());
-        let outcomes = Mutex::new(Vec::<(usize, PointOutcome)>::new());
         let strain = self.manifest.settings.strain;
-        std::thread::scope(|s| {
-            for _ in 0..jobs.max(1).min(todo.len().max(1)) {
-                s.spawn(|| loop {
-                    let t = next.fetch_add(1, Ordering::SeqCst);
-                    let Some(&k) = todo.get(t) else { break };
-                    let p = &points[k];
-                    let bar = multi.add(ProgressBar::new(1000));
-                    bar.set_style(
-                        ProgressStyle::with_template("  {prefix:40} {bar:25} strain {msg}")
-                            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-                    );
-                    bar.set_prefix(p.dir_name());
-                    let cb = |g: f64| {
-                        bar.set_position(((g / strain).clamp(0.0, 1.0) * 1000.0) as u64);
-                        bar.set_message(format!("{g:.2}/{strain}"));
-                    };
-                    match self.run_point(k, sim, &cb) {
-                        Ok(o) => outcomes.lock().unwrap().push((k, o)),
-                        Err(e) => {
-                            overall.println(format!("failed: {e}"));
-                            failures.lock().unwrap().push(e.to_string());
-                        }
+        let mut failures = Vec::<String>::new();
+        let mut outcomes = Vec::<(usize, PointOutcome)>::new();
+        suspension::pool::run_pool(
+            jobs,
+            &todo,
+            |k| {
+                let p = &points[k];
+                let bar = multi.add(ProgressBar::new(1000));
+                bar.set_style(
+                    ProgressStyle::with_template("  {prefix:40} {bar:25} strain {msg}")
+                        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+                );
+                bar.set_prefix(p.dir_name());
+                let cb = |g: f64| {
+                    bar.set_position(((g / strain).clamp(0.0, 1.0) * 1000.0) as u64);
+                    bar.set_message(format!("{g:.2}/{strain}"));
+                };
+                let r = self.run_point(k, sim, &cb);
+                bar.finish_and_clear();
+                multi.remove(&bar);
+                r
+            },
+            |k, r| {
+                match r {
+                    Ok(o) => outcomes.push((k, *o)),
+                    Err(e) => {
+                        overall.println(format!("failed: {e}"));
+                        failures.push(e.to_string());
                     }
-                    bar.finish_and_clear();
-                    multi.remove(&bar);
-                    overall.inc(1);
-                });
-            }
-        });
+                }
+                overall.inc(1);
+                true
+            },
+        );
         overall.finish_and_clear();
         self.write_summary()?;
-        let failures = failures.into_inner().unwrap_or_default();
         if !failures.is_empty() {
             return Err(SweepError::Failures {
                 failed: failures.len(),
@@ -528,7 +527,6 @@ impl Sweep {
                 messages: failures.join("\n"),
             });
         }
-        let mut outcomes = outcomes.into_inner().unwrap_or_default();
         outcomes.sort_by_key(|o| o.0);
         Ok(SweepReport {
             total,

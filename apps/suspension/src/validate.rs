@@ -26,8 +26,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Mutex, Once};
+use std::sync::Once;
 
 /// One state point of the grid.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -917,14 +916,9 @@ pub fn validate(
         progress_group: progress.then(MultiProgress::new),
         ..Default::default()
     };
-    struct Shared<'a> {
-        results: Vec<Option<PointResult>>,
-        failed: Option<SimError>,
-        log: &'a mut (dyn FnMut(&PointResult) + Send),
-    }
     let n = plan.points.len();
     let recorded = |p: &Point| record.iter().find(|r| r.point == *p).cloned();
-    let results: Vec<Option<PointResult>> = plan.points.iter().map(recorded).collect();
+    let mut results: Vec<Option<PointResult>> = plan.points.iter().map(recorded).collect();
     // Points a killed grid had started finish first (in plan order), then the others.
     let mut to_run: Vec<usize> = (0..n).filter(|&k| results[k].is_none()).collect();
     to_run.sort_by_key(|&k| {
@@ -933,48 +927,33 @@ pub fn validate(
             Ok(RunStatus::Absent)
         )
     });
-    let next = AtomicUsize::new(0);
-    let shared = Mutex::new(Shared {
-        results,
-        failed: None,
-        log,
-    });
-    let lock = || shared.lock().unwrap_or_else(|e| e.into_inner());
-    std::thread::scope(|scope| {
-        for _ in 0..jobs.clamp(1, to_run.len().max(1)) {
-            scope.spawn(|| loop {
-                if lock().failed.is_some() {
-                    break;
-                }
-                let Some(&k) = to_run.get(next.fetch_add(1, Ordering::SeqCst)) else {
-                    break;
-                };
-                let r = run_point(plan, out, &plan.points[k], &opts);
-                let mut g = lock();
-                match r {
-                    Ok(r) => {
-                        match &opts.progress_group {
-                            Some(bars) => bars.suspend(|| (g.log)(&r)),
-                            None => (g.log)(&r),
-                        }
-                        g.results[k] = Some(r);
-                        let done: Vec<PointResult> = g.results.iter().flatten().cloned().collect();
-                        if let Err(e) = write_reports(plan, out, command, &done) {
-                            g.failed.get_or_insert(e);
-                        }
-                    }
-                    Err(e) => {
-                        g.failed.get_or_insert(e);
-                    }
-                }
-            });
-        }
-    });
-    let g = shared.into_inner().unwrap_or_else(|e| e.into_inner());
-    if let Some(e) = g.failed {
+    // On an error no new point starts; the first one is returned once the running ones end.
+    let mut report_failed: Option<SimError> = None;
+    let ran = crate::pool::run_pool(
+        jobs,
+        &to_run,
+        |k| run_point(plan, out, &plan.points[k], &opts),
+        |k, r| {
+            let Ok(r) = r else { return false };
+            match &opts.progress_group {
+                Some(bars) => bars.suspend(|| log(r)),
+                None => log(r),
+            }
+            results[k] = Some(r.clone());
+            let done: Vec<PointResult> = results.iter().flatten().cloned().collect();
+            if let Err(e) = write_reports(plan, out, command, &done) {
+                report_failed = Some(e);
+            }
+            report_failed.is_none()
+        },
+    );
+    if let Some(e) = ran.into_iter().find_map(|(_, r)| r.err()) {
         return Err(e);
     }
-    let results: Vec<PointResult> = g.results.into_iter().flatten().collect();
+    if let Some(e) = report_failed {
+        return Err(e);
+    }
+    let results: Vec<PointResult> = results.into_iter().flatten().collect();
     let c = write_reports(plan, out, command, &results)?;
     Ok((results, c))
 }
