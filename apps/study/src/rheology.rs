@@ -16,6 +16,9 @@ pub enum RheologyError {
         /// Cause.
         source: std::io::Error,
     },
+    /// Our run's `rheology.csv` was refused by the simulator's reader.
+    #[error(transparent)]
+    Run(#[from] suspension::SimError),
     /// Malformed content.
     #[error("{path}, line {line}: {message}")]
     Parse {
@@ -94,42 +97,20 @@ fn read(path: &Path) -> Result<String, RheologyError> {
     })
 }
 
-/// Read our `rheology.csv` (header row naming `strain`, `shear_rate`, `viscosity`).
+/// Read our `rheology.csv` through the simulator's reader (columns by name).
 pub fn read_rheology_csv(path: &Path) -> Result<RheologySeries, RheologyError> {
-    let text = read(path)?;
-    let perr = |line: usize, message: String| RheologyError::Parse {
-        path: path.to_path_buf(),
-        line,
-        message,
-    };
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
-    let Some((_, header)) = lines.next() else {
-        return Ok(RheologySeries::default());
-    };
-    let cols: Vec<&str> = header.split(',').map(|c| c.trim()).collect();
-    let find = |name: &str| {
-        cols.iter()
-            .position(|c| *c == name)
-            .ok_or_else(|| perr(1, format!("no column `{name}` in header {header:?}")))
-    };
-    let (cs, cr, cv) = (find("strain")?, find("shear_rate")?, find("viscosity")?);
-    let mut out = RheologySeries::default();
-    for (k, line) in lines {
-        let f: Vec<&str> = line.split(',').map(|c| c.trim()).collect();
-        let get = |c: usize| -> Result<f64, RheologyError> {
-            f.get(c)
-                .ok_or_else(|| perr(k + 1, format!("missing column {}", c + 1)))?
-                .parse::<f64>()
-                .map_err(|e| perr(k + 1, format!("column {}: {e}", c + 1)))
-        };
-        out.strain.push(get(cs)?);
-        out.shear_rate.push(get(cr)?);
-        out.viscosity.push(get(cv)?);
-    }
-    Ok(out)
+    let rows = suspension::output::read_rheology(path).map_err(|e| match e {
+        suspension::SimError::Io { source, .. } => RheologyError::Io {
+            path: path.to_path_buf(),
+            source,
+        },
+        other => RheologyError::Run(other),
+    })?;
+    Ok(RheologySeries {
+        strain: rows.iter().map(|r| r.strain).collect(),
+        shear_rate: rows.iter().map(|r| r.shear_rate).collect(),
+        viscosity: rows.iter().map(|r| r.viscosity).collect(),
+    })
 }
 
 /// Read an LF_DEM `data_*` file: columns found by their `#k: name` header lines
@@ -195,15 +176,35 @@ pub fn read_lfdem_data(path: &Path) -> Result<RheologySeries, RheologyError> {
 mod tests {
     use super::*;
 
+    /// A `rheology.csv` as the simulator writes it, at σ̃ = 10, from (strain, shear rate).
+    fn write_rows(path: &Path, rows: &[(f64, f64)]) {
+        let mut text = suspension::output::RheologyRow::header();
+        for &(strain, shear_rate) in rows {
+            let row = suspension::output::RheologyRow {
+                strain,
+                shear_rate,
+                stress: 10.0,
+                viscosity: 10.0 / shear_rate,
+                n1: 0.0,
+                n2: 0.0,
+                pressure: 0.0,
+                contacts: 0,
+                frictional_contacts: 0,
+                max_overlap: 0.0,
+                dt: 0.0,
+                mean_overlap: 0.0,
+                time: 0.0,
+            };
+            text.push_str(&row.to_line());
+        }
+        std::fs::write(path, text).unwrap();
+    }
+
     #[test]
     fn reads_our_csv_and_summarises_after_the_transient() {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("rheology.csv");
-        std::fs::write(
-            &p,
-            "strain,shear_rate,stress,viscosity\n0.5,1.0,10,10\n1.0,0.5,10,20\n1.5,0.25,10,40\n",
-        )
-        .unwrap();
+        write_rows(&p, &[(0.5, 1.0), (1.0, 0.5), (1.5, 0.25)]);
         let s = read_rheology_csv(&p).unwrap();
         assert_eq!(s.strain, vec![0.5, 1.0, 1.5]);
         let sum = s.summary(Some(10.0), 1.0);
@@ -213,11 +214,7 @@ mod tests {
         assert!((sum.eta_r.unwrap() - 30.0).abs() < 1e-12, "{sum:?}");
         assert_eq!(sum.eta_r_err, Some(10.0));
         // A stopped row (shear-jammed) makes η_r infinite, not a mean of the others.
-        std::fs::write(
-            &p,
-            "strain,shear_rate,stress,viscosity\n1.0,0.5,10,20\n1.5,0,10,inf\n",
-        )
-        .unwrap();
+        write_rows(&p, &[(1.0, 0.5), (1.5, 0.0)]);
         let s = read_rheology_csv(&p).unwrap();
         assert_eq!(s.summary(Some(10.0), 1.0).eta_r, Some(f64::INFINITY));
     }

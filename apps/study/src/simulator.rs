@@ -12,21 +12,16 @@ pub fn default_simulator() -> SuspensionSimulator {
 /// The real simulator (`suspension::run` / `suspension::resume`) behind the sweep's
 /// [`Simulator`] interface.
 ///
-/// The simulator has no progress callback, so the current strain is read from the last row of
-/// the run's `rheology.csv` about once a second while it runs.
+/// The `suspension` simulator, run in this process.
 #[derive(Clone, Debug, Default)]
 pub struct SuspensionSimulator;
 
-/// Current strain of a run folder from the last row of its `rheology.csv` (0 when none).
+/// Current strain of a run folder (another process's, for `status`) from the last row of its
+/// `rheology.csv` (0 when none).
 pub fn current_strain(run_dir: &Path) -> f64 {
-    std::fs::read_to_string(run_dir.join("rheology.csv"))
+    suspension::output::read_rheology(&run_dir.join(suspension::output::RHEOLOGY_FILE))
         .ok()
-        .and_then(|t| {
-            t.lines()
-                .rev()
-                .find(|l| !l.trim().is_empty() && !l.starts_with("strain") && !l.starts_with('#'))
-                .and_then(|l| l.split(',').next().and_then(|s| s.trim().parse().ok()))
-        })
+        .and_then(|rows| rows.last().map(|r| r.strain))
         .unwrap_or(0.0)
 }
 
@@ -99,18 +94,30 @@ impl Simulator for SuspensionSimulator {
         progress: &(dyn Fn(f64) + Sync),
     ) -> Result<SimOutcome, String> {
         let config = suspension_config(point, settings)?;
+        // The bar follows the frames; `progress` borrows, the callback must not, so the strain
+        // goes through a shared cell read by this thread.
+        let strain = std::sync::Arc::new(std::sync::Mutex::new(None::<f64>));
+        let seen = strain.clone();
+        let opts = suspension::RunOptions {
+            on_frame: Some(std::sync::Arc::new(move |g| {
+                *seen.lock().unwrap_or_else(|e| e.into_inner()) = Some(g);
+            })),
+            ..Default::default()
+        };
         let done = std::sync::atomic::AtomicBool::new(false);
         std::thread::scope(|s| {
             s.spawn(|| {
                 while !done.load(std::sync::atomic::Ordering::Relaxed) {
-                    progress(current_strain(run_dir));
-                    std::thread::sleep(std::time::Duration::from_millis(1000));
+                    if let Some(g) = *strain.lock().unwrap_or_else(|e| e.into_inner()) {
+                        progress(g);
+                    }
+                    std::thread::sleep(std::time::Duration::from_millis(200));
                 }
             });
             let r = if run_dir.join("run.toml").is_file() {
-                suspension::resume(run_dir, false)
+                suspension::resume_with(run_dir, &opts)
             } else {
-                suspension::run(&config, run_dir, false)
+                suspension::run_with(&config, run_dir, &opts)
             };
             done.store(true, std::sync::atomic::Ordering::Relaxed);
             let summary = r.map_err(|e| e.to_string())?;

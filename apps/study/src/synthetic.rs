@@ -54,17 +54,28 @@ impl Simulator for SyntheticSimulator {
             progress(f.strain);
         }
         write_jsonl(&run_dir.join(FRAMES_JSONL), &frames).map_err(|e| e.to_string())?;
-        let mut rheo = String::from("strain,shear_rate,stress,viscosity\n");
+        // The simulator's own schema, so that the study reads it as it reads a real run.
+        let mut rheo = suspension::output::RheologyRow::header();
         for f in &frames {
-            rheo.push_str(&format!(
-                "{},{},{},{}\n",
-                f.strain,
-                f.shear_rate,
-                f.stress,
-                f.stress / f.shear_rate
-            ));
+            let row = suspension::output::RheologyRow {
+                strain: f.strain,
+                shear_rate: f.shear_rate,
+                stress: f.stress,
+                viscosity: f.stress / f.shear_rate,
+                n1: 0.0,
+                n2: 0.0,
+                pressure: 0.0,
+                contacts: f.interactions.len(),
+                frictional_contacts: 0,
+                max_overlap: 0.0,
+                dt: 0.0,
+                mean_overlap: 0.0,
+                time: 0.0,
+            };
+            rheo.push_str(&row.to_line());
         }
-        std::fs::write(run_dir.join("rheology.csv"), rheo).map_err(|e| e.to_string())?;
+        let path = run_dir.join(suspension::output::RHEOLOGY_FILE);
+        crate::network::write_atomic(&path, rheo.as_bytes()).map_err(|e| e.to_string())?;
         let _ = std::fs::remove_file(partial);
         Ok(match jam {
             Some(strain) => SimOutcome::Jammed { strain },

@@ -45,8 +45,8 @@ pub const RHEOLOGY_COLUMNS: [&str; 13] = [
     "time",
 ];
 
-/// One row of `rheology.csv`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// One row of `rheology.csv` (its columns are [`RHEOLOGY_COLUMNS`], by these names).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RheologyRow {
     /// Strain γ.
     pub strain: f64,
@@ -102,48 +102,58 @@ impl RheologyRow {
         )
     }
 
-    /// Parses a line written by [`RheologyRow::to_line`].
+    /// Parses one data line (no header) written by [`RheologyRow::to_line`].
     pub fn parse(line: &str) -> Option<RheologyRow> {
-        let v: Vec<&str> = line.trim().split(',').collect();
-        if v.len() != RHEOLOGY_COLUMNS.len() {
+        let mut reader = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .from_reader(line.trim().as_bytes());
+        let mut record = csv::StringRecord::new();
+        if !reader.read_record(&mut record).ok()? {
             return None;
         }
-        let f = |k: usize| v[k].parse::<f64>().ok();
-        let u = |k: usize| v[k].parse::<usize>().ok();
-        Some(RheologyRow {
-            strain: f(0)?,
-            shear_rate: f(1)?,
-            stress: f(2)?,
-            viscosity: f(3)?,
-            n1: f(4)?,
-            n2: f(5)?,
-            pressure: f(6)?,
-            contacts: u(7)?,
-            frictional_contacts: u(8)?,
-            max_overlap: f(9)?,
-            dt: f(10)?,
-            mean_overlap: f(11)?,
-            time: f(12)?,
-        })
+        let header = csv::StringRecord::from(RHEOLOGY_COLUMNS.to_vec());
+        record.deserialize(Some(&header)).ok()
     }
 }
 
-/// Reads every complete row of a rheology file.
+/// Reads every complete row of a rheology file: the one reader of `rheology.csv` (the
+/// simulator's resume, the study, `status`). Columns are found by name. A torn last line (a
+/// killed writer) is not a row; any other bad line is an error naming it.
 pub fn read_rheology(path: &Path) -> Result<Vec<RheologyRow>, SimError> {
-    let text = fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
+    let bytes = fs::read(path).map_err(|e| SimError::io(path, e))?;
+    let bad = |line: u64, message: String| SimError::RunDir {
+        path: path.display().to_string(),
+        message: format!("line {line}: {message}"),
+    };
+    let complete = bytes.is_empty() || bytes.ends_with(b"\n");
+    let mut reader = csv::ReaderBuilder::new().from_reader(&bytes[..]);
+    let header = reader
+        .headers()
+        .map_err(|e| bad(1, format!("not a rheology header: {e}")))?
+        .clone();
+    if let Some(missing) = RHEOLOGY_COLUMNS
+        .iter()
+        .find(|c| !header.iter().any(|h| h == **c))
+    {
+        return Err(bad(1, format!("no column `{missing}` in the header")));
+    }
     let mut rows = Vec::new();
-    for (k, line) in text.lines().enumerate().skip(1) {
-        match RheologyRow::parse(line) {
-            Some(r) => rows.push(r),
-            None => {
-                // A torn last line (killed writer) is not a row; anything else is corruption.
-                if k + 1 == text.lines().count() && !text.ends_with('\n') {
-                    break;
-                }
+    let mut records = reader.records().peekable();
+    while let Some(record) = records.next() {
+        let last = records.peek().is_none();
+        let parsed = record.map_err(|e| e.to_string()).and_then(|r| {
+            let line = r.position().map_or(0, |p| p.line());
+            r.deserialize::<RheologyRow>(Some(&header))
+                .map_err(|e| format!("line {line}: {e}"))
+        });
+        match parsed {
+            Ok(row) => rows.push(row),
+            Err(_) if last && !complete => break,
+            Err(e) => {
                 return Err(SimError::RunDir {
                     path: path.display().to_string(),
-                    message: format!("line {} is not a rheology row: {line:?}", k + 1),
-                });
+                    message: format!("not a rheology row: {e}"),
+                })
             }
         }
     }
@@ -702,5 +712,28 @@ mod tests {
             time: 7.0,
         };
         assert_eq!(RheologyRow::parse(&r.to_line()), Some(r));
+        let stopped = RheologyRow {
+            shear_rate: 0.0,
+            viscosity: f64::INFINITY,
+            ..r
+        };
+        assert_eq!(RheologyRow::parse(&stopped.to_line()), Some(stopped));
+
+        // The file reader: a torn last line is no row; a bad line elsewhere is an error that
+        // names it; a missing column is named.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join(RHEOLOGY_FILE);
+        let good = format!("{}{}{}", RheologyRow::header(), r.to_line(), stopped.to_line());
+        fs::write(&path, &good).unwrap();
+        assert_eq!(read_rheology(&path).unwrap(), vec![r, stopped]);
+        fs::write(&path, format!("{good}0.03,1.2,10")).unwrap();
+        assert_eq!(read_rheology(&path).unwrap().len(), 2, "torn last line");
+        let broken = format!("{}{}0.03,x\n{}", RheologyRow::header(), r.to_line(), r.to_line());
+        fs::write(&path, broken).unwrap();
+        let e = read_rheology(&path).unwrap_err().to_string();
+        assert!(e.contains("line 3") || e.contains("record 2"), "{e}");
+        fs::write(&path, "strain,shear_rate\n0.1,1\n").unwrap();
+        let e = read_rheology(&path).unwrap_err().to_string();
+        assert!(e.contains("no column `stress`"), "{e}");
     }
 }

@@ -16,8 +16,11 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// Told the strain of every frame as it is recorded (for progress displays of callers).
+pub type FrameCallback = std::sync::Arc<dyn Fn(f64) + Send + Sync>;
+
 /// How a run is driven (beyond its configuration).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Default)]
 pub struct RunOptions {
     /// Show a progress bar on stderr (hidden anyway when stderr is not a terminal).
     pub progress: bool,
@@ -34,6 +37,21 @@ pub struct RunOptions {
     /// Guard: end this session cleanly after this many seconds of its step loop; overrides
     /// the configuration's `max_wall`.
     pub max_wall: Option<f64>,
+    /// Called with the strain of each frame once its row is written.
+    pub on_frame: Option<FrameCallback>,
+}
+
+impl std::fmt::Debug for RunOptions {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RunOptions")
+            .field("progress", &self.progress)
+            .field("stop_after_steps", &self.stop_after_steps)
+            .field("progress_group", &self.progress_group.is_some())
+            .field("max_steps", &self.max_steps)
+            .field("max_wall", &self.max_wall)
+            .field("on_frame", &self.on_frame.is_some())
+            .finish()
+    }
 }
 
 /// How a run (or this session of it) ended.
@@ -613,6 +631,9 @@ fn drive<S: Space>(
                 .map_err(|e| SimError::io(&rheo_path, e))?;
             buffer.push(sim.frame());
             frames += 1;
+            if let Some(tell) = &opts.on_frame {
+                tell(sim.strain);
+            }
             if buffer.len() as u64 == chunk {
                 boundary = true;
             }
