@@ -3,7 +3,6 @@
 
 pub mod adapters;
 pub mod analysis;
-pub mod boundary;
 pub mod convert;
 pub mod fabric;
 pub mod network;
@@ -20,3 +19,5 @@ pub mod stats;
 pub mod sweep;
 pub mod synthetic;
 pub mod tradeoff;
+
+pub use report::boundary;

@@ -6,8 +6,8 @@ use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use study::analysis::AnalysisOptions;
-use study::network::{run_network, write_atomic, NetworkOptions};
-use study::report::{boundary_figure, boundary_rows, collect, make_report};
+use study::network::{run_network, NetworkOptions};
+use study::report::make_report;
 use study::sweep::{grid, PointStatus, Sweep, SweepSettings};
 
 #[derive(Parser)]
@@ -506,23 +506,7 @@ fn report(dir: &Path) -> Result<()> {
 }
 
 fn boundary_outputs(dir: &Path) -> Result<()> {
-    let (points, _) = collect(dir)?;
-    let rows = boundary_rows(&points);
-    if rows.is_empty() {
-        bail!("no boundary table: the sweep needs two or more sizes at a common stress");
-    }
-    write_atomic(
-        &dir.join("boundary.csv"),
-        study::boundary::table_csv(&rows).as_bytes(),
-    )?;
-    let md = format!(
-        "# Boundary study\n\nMade by `study boundary` in {}.\n\n![boundary](boundary.png)\n\n{}\n{}",
-        dir.display(),
-        study::boundary::table_markdown(&rows),
-        study::boundary::verdict(&rows)
-    );
-    write_atomic(&dir.join("boundary.md"), md.as_bytes())?;
-    boundary_figure(&rows, dir, "boundary").map_err(anyhow::Error::msg)?;
+    let md = study::boundary::write_boundary_outputs(dir).map_err(anyhow::Error::msg)?;
     println!("{md}");
     Ok(())
 }

@@ -723,12 +723,22 @@ mod tests {
         // names it; a missing column is named.
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join(RHEOLOGY_FILE);
-        let good = format!("{}{}{}", RheologyRow::header(), r.to_line(), stopped.to_line());
+        let good = format!(
+            "{}{}{}",
+            RheologyRow::header(),
+            r.to_line(),
+            stopped.to_line()
+        );
         fs::write(&path, &good).unwrap();
         assert_eq!(read_rheology(&path).unwrap(), vec![r, stopped]);
         fs::write(&path, format!("{good}0.03,1.2,10")).unwrap();
         assert_eq!(read_rheology(&path).unwrap().len(), 2, "torn last line");
-        let broken = format!("{}{}0.03,x\n{}", RheologyRow::header(), r.to_line(), r.to_line());
+        let broken = format!(
+            "{}{}0.03,x\n{}",
+            RheologyRow::header(),
+            r.to_line(),
+            r.to_line()
+        );
         fs::write(&path, broken).unwrap();
         let e = read_rheology(&path).unwrap_err().to_string();
         assert!(e.contains("line 3") || e.contains("record 2"), "{e}");

@@ -8,9 +8,9 @@
 //! change between the smallest and largest N exceeds twice the combined standard error, each
 //! error from block averaging over the frames (consecutive frames are correlated).
 
+use super::*;
 use crate::stats::Stat;
 use serde::Serialize;
-use std::fmt::Write as _;
 
 /// One (σ̃, N) row of the boundary table.
 #[derive(Clone, Debug, Serialize)]
@@ -233,6 +233,190 @@ pub fn verdict(rows: &[BoundaryRow]) -> String {
          correlated frames."
     );
     s
+}
+
+/// Boundary-study rows of every (dim, φ) with at least two sizes at a common stress.
+pub fn boundary_rows(points: &[PointData]) -> Vec<BoundaryRow> {
+    let g = groups(points);
+    let mut by_dphi: BTreeMap<(usize, Phi), Vec<&PointData>> = BTreeMap::new();
+    for ((d, phi, _), v) in &g {
+        by_dphi
+            .entry((*d, *phi))
+            .or_default()
+            .extend(v.iter().copied());
+    }
+    let mut rows = Vec::new();
+    for v in by_dphi.values() {
+        let mut ns: Vec<usize> = v.iter().map(|p| p.n()).collect();
+        ns.sort();
+        ns.dedup();
+        if ns.len() < 2 {
+            continue;
+        }
+        let mut sorted = v.clone();
+        sorted.sort_by(|a, b| {
+            a.point
+                .stress
+                .total_cmp(&b.point.stress)
+                .then(a.n().cmp(&b.n()))
+        });
+        for p in sorted {
+            let a = &p.averages;
+            rows.push(BoundaryRow {
+                dim: p.point.dim,
+                phi: p.point.phi,
+                stress: p.point.stress,
+                particles: p.n(),
+                open_tau0: a.get("open", "tau0_per_n"),
+                periodic_tau0: a.get("periodic", "tau0_per_n"),
+                open_tau1: a.get("open", "tau1_per_n"),
+                periodic_tau1: a.get("periodic", "tau1_per_n"),
+                winding_per_component: a.get("periodic", "winding_loops_per_component"),
+                winding_rank: a.get("periodic", "winding_rank"),
+                span_rank1: a.get("periodic", "span_rank1"),
+            });
+        }
+    }
+    rows
+}
+
+/// Figure 9 from boundary rows (also used by `study boundary`).
+pub fn boundary_figure(rows: &[BoundaryRow], out: &Path, stem: &str) -> Result<(), String> {
+    let mut ns: Vec<usize> = rows.iter().map(|r| r.particles).collect();
+    ns.sort();
+    ns.dedup();
+    let mut stresses: Vec<f64> = rows.iter().map(|r| r.stress).collect();
+    stresses.sort_by(f64::total_cmp);
+    stresses.dedup();
+    let series_vs_n = |pick: fn(&BoundaryRow) -> Stat, dashed: bool, tag: &str| -> Vec<Series> {
+        stresses
+            .iter()
+            .enumerate()
+            .map(|(c, &s)| {
+                let at: Vec<&BoundaryRow> = rows.iter().filter(|r| r.stress == s).collect();
+                Series {
+                    label: format!("σ̃ = {s} ({tag})"),
+                    points: at
+                        .iter()
+                        .map(|r| (r.particles as f64, pick(r).m()))
+                        .collect(),
+                    y_err: Some(at.iter().map(|r| pick(r).e()).collect()),
+                    color: c,
+                    line: true,
+                    markers: true,
+                    dashed,
+                }
+            })
+            .collect()
+    };
+    let mut c0 = series_vs_n(|r| r.open_tau0, true, "open");
+    c0.extend(series_vs_n(|r| r.periodic_tau0, false, "periodic"));
+    let mut c1 = series_vs_n(|r| r.open_tau1, true, "open");
+    c1.extend(series_vs_n(|r| r.periodic_tau1, false, "periodic"));
+    let wind = series_vs_n(|r| r.winding_per_component, false, "periodic");
+    let head = rows.first().map_or(String::new(), |r| {
+        let sym = if r.dim == 2 { "φ_A" } else { "φ" };
+        format!("{}D, {sym} = {}", r.dim, r.phi)
+    });
+    let fig = Panels {
+        title: format!(
+            "Boundary study, {head}: open convention (dashed) vs periodic quotient (solid)"
+        ),
+        grid: (1, 3),
+        panel_size: (640, 560),
+        charts: vec![
+            Chart {
+                title: "τ0/N vs N".into(),
+                x_label: "particles N".into(),
+                y_label: "τ0/N (mean ± standard error)".into(),
+                log_x: true,
+                series: c0,
+                ..Default::default()
+            },
+            Chart {
+                title: "τ1/N vs N".into(),
+                x_label: "particles N".into(),
+                y_label: "τ1/N (mean ± standard error)".into(),
+                log_x: true,
+                series: c1,
+                ..Default::default()
+            },
+            Chart {
+                title: "Winding loops per component".into(),
+                x_label: "particles N".into(),
+                y_label: "winding loops / components at F = 0".into(),
+                log_x: true,
+                series: wind,
+                ..Default::default()
+            },
+        ],
+    };
+    saved(&fig, out, stem)
+}
+
+pub(super) fn fig9_boundary(points: &[PointData], out: &Path) -> Result<Vec<FigureEntry>, String> {
+    let rows = boundary_rows(points);
+    if rows.is_empty() {
+        return Err(
+            "needs the same (dimension, φ) at two or more system sizes N; run `study boundary` (it writes a \
+             sweep the report picks up)"
+                .into(),
+        );
+    }
+    let mut by: BTreeMap<(usize, Phi), Vec<BoundaryRow>> = BTreeMap::new();
+    for r in rows {
+        by.entry((r.dim, OrderedFloat(r.phi))).or_default().push(r);
+    }
+    let mut entries = Vec::new();
+    for (i, ((d, phi), rs)) in by.iter().enumerate() {
+        let stem = if i == 0 {
+            "fig9_boundary".to_string()
+        } else {
+            format!("fig9_boundary_{d}d_phi{phi}")
+        };
+        boundary_figure(rs, out, &stem)?;
+        crate::network::write_atomic(&out.join(format!("{stem}.csv")), table_csv(rs).as_bytes())
+            .map_err(|e| e.to_string())?;
+        entries.push(entry(
+            "9",
+            &stem,
+            format!(
+                "Boundary study ({d}D, φ = {phi}): τ0/N, τ1/N and the winding loops per component against N \
+                 for each σ̃, open (dashed) vs periodic (solid), mean ± standard error over frames after the \
+                 transient (block averaging: frames are correlated); table in {stem}.csv and below.\n\n{}\n{}",
+                table_markdown(rs),
+                verdict(rs)
+            ),
+        ));
+    }
+    Ok(entries)
+}
+
+/// `study boundary`'s outputs in DIR: `boundary.csv`, `boundary.md` (the table and the
+/// verdict) and the figure, from the points of the sweep in DIR. Returns the Markdown.
+pub fn write_boundary_outputs(dir: &Path) -> Result<String, String> {
+    let (points, _) = collect(dir).map_err(|e| e.to_string())?;
+    let rows = boundary_rows(&points);
+    if rows.is_empty() {
+        return Err(
+            "no boundary table: the sweep needs two or more sizes at a common stress".into(),
+        );
+    }
+    let write = |name: &str, text: &str| {
+        let path = dir.join(name);
+        crate::network::write_atomic(&path, text.as_bytes())
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))
+    };
+    write("boundary.csv", &table_csv(&rows))?;
+    let md = format!(
+        "# Boundary study\n\nMade by `study boundary` in {}.\n\n![boundary](boundary.png)\n\n{}\n{}",
+        dir.display(),
+        table_markdown(&rows),
+        verdict(&rows)
+    );
+    write("boundary.md", &md)?;
+    boundary_figure(&rows, dir, "boundary")?;
+    Ok(md)
 }
 
 #[cfg(test)]
