@@ -25,6 +25,9 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Persistence of every frame of one run (our run folder, an LF_DEM folder, or frames.jsonl).
+    #[command(
+        after_help = "Example: study network runs/2d-s10 --transient 1 --out runs/2d-s10/network"
+    )]
     Network {
         /// The run folder.
         run_dir: PathBuf,
@@ -43,8 +46,12 @@ enum Command {
         force_scale: study::convert::ForceScale,
     },
     /// Simulate a grid of state points (resumable), then `network` on each.
+    #[command(
+        after_help = "Example: study sweep --dim 2 --phi 0.78 --stress 1,10 --particles 500 --strain 5 --tolerance 0.003 --out sweeps/2d"
+    )]
     Sweep(SweepArgs),
     /// Run (or resume, or finish) point K of a sweep's manifest: one job-array task.
+    #[command(after_help = "Example: study run-point sweeps/2d 3")]
     RunPoint {
         /// The sweep folder (holds manifest.json).
         dir: PathBuf,
@@ -52,33 +59,40 @@ enum Command {
         k: usize,
     },
     /// Each point's state (pending, running, done, failed with its log), read from the folders.
+    #[command(after_help = "Example: study status study-full")]
     Status {
         /// The sweep folder, or a folder whose sub-folders are sweeps (`study full`'s output).
         dir: PathBuf,
     },
-    /// Figures 1–9 (PNG + SVG) and report.md from a sweep folder (or a folder of sweeps).
+    /// Figures 1–10 (PNG + SVG) and report.md from a sweep folder (or a folder of sweeps).
+    #[command(after_help = "Example: study report study-full")]
     Report {
         /// Sweep folder, or a folder whose sub-folders are sweeps.
         dir: PathBuf,
     },
     /// The boundary study: open vs periodic τ/N against σ̃ and N.
+    #[command(
+        after_help = "Example: study boundary --dim 3 --phi 0.56 --particles 250,500 --stress 1,10 --strain 3 --out boundary-3d"
+    )]
     Boundary(BoundaryArgs),
     /// The README's main job: a small 2D sweep plus the report, ≈ 10 minutes on 2 cores.
+    #[command(after_help = "Example: study quick --out quick-study")]
     Quick {
         /// Output folder.
         #[arg(long, default_value = "study-quick")]
         out: PathBuf,
         /// Parallel runs (at least 1).
-        #[arg(long, default_value_t = 2, value_parser = parse_jobs)]
+        #[arg(long, default_value_t = 2, value_parser = suspension::pool::parse_jobs)]
         jobs: usize,
     },
     /// The paper's campaign (days of CPU at N = 2000 / 500, 10 strain units): resumable, rerun to continue.
+    #[command(after_help = "Example: study full --jobs 1 --out study-full")]
     Full {
         /// Output folder.
         #[arg(long, default_value = "study-full")]
         out: PathBuf,
         /// Parallel runs (at least 1).
-        #[arg(long, default_value_t = 2, value_parser = parse_jobs)]
+        #[arg(long, default_value_t = 2, value_parser = suspension::pool::parse_jobs)]
         jobs: usize,
         /// Where the points run: local (this machine, --jobs at a time) or slurm (one job array
         /// per sweep; the output folder must be on storage every node sees).
@@ -89,6 +103,7 @@ enum Command {
     },
     /// What each simulator setting costs and buys: fidelity levels, step size and contact
     /// stiffness against `full` at disp_max 1e-3 (one run at a time; resumable).
+    #[command(after_help = "Example: study tradeoff --stress 1,10 --strain 3 --out tradeoff-2d")]
     Tradeoff(TradeoffArgs),
 }
 
@@ -201,7 +216,7 @@ struct CommonArgs {
     #[arg(long, value_enum, default_value = "area")]
     force_scale: study::convert::ForceScale,
     /// Simulations run at the same time (at least 1).
-    #[arg(long, default_value_t = 2, value_parser = parse_jobs)]
+    #[arg(long, default_value_t = 2, value_parser = suspension::pool::parse_jobs)]
     jobs: usize,
 }
 
@@ -240,15 +255,6 @@ struct BoundaryArgs {
     /// Output folder.
     #[arg(long)]
     out: PathBuf,
-}
-
-/// `--jobs`: a count of parallel runs, at least one.
-fn parse_jobs(text: &str) -> Result<usize, String> {
-    match text.parse::<usize>() {
-        Ok(0) => Err("0 runs at a time would never finish; give at least 1".into()),
-        Ok(n) => Ok(n),
-        Err(e) => Err(format!("not a count of runs: {e}")),
-    }
 }
 
 /// Errors are printed on one line, the causes after the message (`study: what: why`).

@@ -22,11 +22,16 @@ const EXIT_JAMMED: u8 = 3;
 const EXIT_STOPPED: u8 = 4;
 
 /// The exit statuses, for `--help`.
-const EXIT_HELP: &str = "Exit status of `run` and `resume`: 0 finished (end strain reached), \
+macro_rules! exit_help {
+    () => {
+        "Exit status of `run` and `resume`: 0 finished (end strain reached), \
     1 error (one line on stderr says what was wrong), 2 bad command line, 3 jammed (the flow \
     stopped before the end strain: eta_r is infinite; a resume does not continue it), 4 \
     stopped by --max-steps or --max-wall (checkpoint written: `suspension resume DIR` \
-    continues). `validate` exits 0 when its grid ran, jammed points included.";
+    continues). `validate` exits 0 when its grid ran, jammed points included."
+    };
+}
+const EXIT_HELP: &str = exit_help!();
 
 #[derive(Parser)]
 #[command(
@@ -44,10 +49,15 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Start a run into a new directory.
-    #[command(after_help = EXIT_HELP)]
+    #[command(after_help = concat!(
+        "Example: suspension run --dim 3 --particles 500 --phi 0.56 --stress 10 --strain 5 \
+         --tolerance 0.003 --out runs/3d-s10\n\n",
+        exit_help!()
+    ))]
     Run(Box<RunArgs>),
     /// Flow curves against the literature: runs (or resumes) a grid of state points, then
     /// writes validate.csv, validate.md (table, φ_J fits, checks) and flow_curve.png.
+    #[command(after_help = "Example: suspension validate --quick --out validate-quick --jobs 2")]
     Validate {
         /// The quick subset (2D N = 500, φ_A 0.76 and 0.78, σ̃ 0.1, 1 and 10, 1.5 strain
         /// units; ~10–15 min on 2 cores), report only. Without it: the full, resumable grid
@@ -63,9 +73,9 @@ enum Command {
         /// Output folder (state points under OUT/runs are kept and resumed).
         #[arg(long)]
         out: PathBuf,
-        /// State points run at the same time (one core each is best: set
+        /// State points run at the same time, at least 1 (one core each is best: set
         /// RAYON_NUM_THREADS=1 when JOBS equals the cores).
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, default_value_t = 1, value_parser = suspension::pool::parse_jobs)]
         jobs: usize,
         /// Only write the reports from the points already finished (runs nothing).
         #[arg(long)]
@@ -79,7 +89,10 @@ enum Command {
     },
     /// Continue a killed or stopped run from its last checkpoint (a finished or jammed one
     /// is left alone and its summary printed).
-    #[command(after_help = EXIT_HELP)]
+    #[command(after_help = concat!(
+        "Example: suspension resume runs/3d-s10 --max-wall 3600\n\n",
+        exit_help!()
+    ))]
     Resume {
         /// The run directory.
         dir: PathBuf,
@@ -378,7 +391,6 @@ fn validate(
     out: &Path,
 ) -> Result<()> {
     use suspension::validate::{read_record, report_finished, validate, Plan};
-    anyhow::ensure!(jobs >= 1, "--jobs must be at least 1");
     let mut plan = if quick { Plan::quick() } else { Plan::full() };
     if let Some(s) = strain {
         anyhow::ensure!(

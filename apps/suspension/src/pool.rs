@@ -45,6 +45,15 @@ where
     shared.into_inner().unwrap_or_else(|e| e.into_inner()).1
 }
 
+/// Parses a `--jobs` value of the command lines: a count of parallel runs, at least one.
+pub fn parse_jobs(text: &str) -> Result<usize, String> {
+    match text.parse::<usize>() {
+        Ok(0) => Err("0 runs at a time would never finish; give at least 1".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(format!("not a count of runs: {e}")),
+    }
+}
+
 /// Stops the pool from handing out work when a worker unwinds.
 struct StopOnPanic<'a>(&'a AtomicBool);
 
