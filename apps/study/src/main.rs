@@ -6,7 +6,7 @@ use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use study::analysis::AnalysisOptions;
-use study::network::{run_network, NetworkOptions};
+use study::network::{run_network, Measure, NetworkOptions};
 use study::report::make_report;
 use study::sweep::{grid, PointStatus, Sweep, SweepSettings};
 
@@ -306,12 +306,12 @@ fn run(cli: Cli) -> Result<()> {
             for c in &avg.conventions {
                 eprintln!(
                     "  {:9} frames averaged {:4}  τ0 = {:.3} ± {:.3}  τ1 = {:.3} ± {:.3}",
-                    c.boundary,
+                    study::analysis::boundary_name(c.boundary),
                     c.frames,
-                    avg.get(&c.boundary, "tau0").m(),
-                    avg.get(&c.boundary, "tau0").s(),
-                    avg.get(&c.boundary, "tau1").m(),
-                    avg.get(&c.boundary, "tau1").s()
+                    avg.get(c.boundary, Measure::Tau0).m(),
+                    avg.get(c.boundary, Measure::Tau0).s(),
+                    avg.get(c.boundary, Measure::Tau1).m(),
+                    avg.get(c.boundary, Measure::Tau1).s()
                 );
             }
         }

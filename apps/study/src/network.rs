@@ -90,20 +90,106 @@ pub enum NetworkError {
     },
 }
 
+/// A statistic averaged over the frames of one convention (its JSON name in snake case).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Measure {
+    /// Total persistence of β0.
+    Tau0,
+    /// Total persistence of β1.
+    Tau1,
+    /// τ0/N.
+    Tau0PerN,
+    /// τ1/N.
+    Tau1PerN,
+    /// Frictional contacts in the convention's network.
+    Edges,
+    /// Edges per particle.
+    EdgesPerN,
+    /// β0 at the floor.
+    Beta0End,
+    /// β1 at the floor.
+    Beta1End,
+    /// Loops born over the filtration.
+    Loops,
+    /// Anisotropy of the frictional contacts' fabric tensor.
+    FabricAnisotropy,
+    /// Principal angle of the fabric tensor (degrees).
+    FabricAngle,
+    /// Frictional contacts over all contacts.
+    FrictionalFraction,
+    /// Loops that wind around the torus.
+    WindingLoops,
+    /// Winding loops per component at the floor.
+    WindingLoopsPerComponent,
+    /// Rank of the winding lattice at the floor.
+    WindingRank,
+    /// Threshold at which one component's windings first reach rank 1, 2, 3.
+    SpanRank1,
+    /// Rank 2.
+    SpanRank2,
+    /// Rank 3.
+    SpanRank3,
+    /// Threshold at which the network first spans along x, y, z.
+    SpanX,
+    /// Along y.
+    SpanY,
+    /// Along z.
+    SpanZ,
+}
+
+impl Measure {
+    /// The spanning measures by rank (1, 2, 3) and by axis (x, y, z).
+    pub const SPAN_RANK: [Measure; 3] =
+        [Measure::SpanRank1, Measure::SpanRank2, Measure::SpanRank3];
+    /// By axis.
+    pub const SPAN_AXIS: [Measure; 3] = [Measure::SpanX, Measure::SpanY, Measure::SpanZ];
+
+    /// The name in files (as serde writes it).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Measure::Tau0 => "tau0",
+            Measure::Tau1 => "tau1",
+            Measure::Tau0PerN => "tau0_per_n",
+            Measure::Tau1PerN => "tau1_per_n",
+            Measure::Edges => "edges",
+            Measure::EdgesPerN => "edges_per_n",
+            Measure::Beta0End => "beta0_end",
+            Measure::Beta1End => "beta1_end",
+            Measure::Loops => "loops",
+            Measure::FabricAnisotropy => "fabric_anisotropy",
+            Measure::FabricAngle => "fabric_angle",
+            Measure::FrictionalFraction => "frictional_fraction",
+            Measure::WindingLoops => "winding_loops",
+            Measure::WindingLoopsPerComponent => "winding_loops_per_component",
+            Measure::WindingRank => "winding_rank",
+            Measure::SpanRank1 => "span_rank1",
+            Measure::SpanRank2 => "span_rank2",
+            Measure::SpanRank3 => "span_rank3",
+            Measure::SpanX => "span_x",
+            Measure::SpanY => "span_y",
+            Measure::SpanZ => "span_z",
+        }
+    }
+}
+
+impl std::fmt::Display for Measure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 /// Averages of one convention over the frames after the transient.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct ConventionAverages {
-    /// `open` or `periodic`.
-    pub boundary: String,
+    /// The convention.
+    pub boundary: graph_persistence::Boundary,
     /// Frames averaged.
     pub frames: usize,
-    /// Named statistics (`tau0`, `tau1`, `tau0_per_n`, `tau1_per_n`, `edges`, `beta0_end`,
-    /// `beta1_end`, `loops`, `winding_loops`, `winding_loops_per_component`, `winding_rank`, `span_rank1..3`,
-    /// `span_x/y/z`).
-    pub stats: BTreeMap<String, Stat>,
-    /// Fraction of the averaged frames in which each spanning event happened above the floor
-    /// (`span_rank1`, …, `span_x`, …).
-    pub spanning_fraction: BTreeMap<String, f64>,
+    /// The statistics (the spanning ones only where they exist: periodic, up to the dimension).
+    pub stats: BTreeMap<Measure, Stat>,
+    /// Fraction of the averaged frames in which each spanning event happened above the floor.
+    pub spanning_fraction: BTreeMap<Measure, f64>,
 }
 
 /// `averages.json`.
@@ -122,15 +208,16 @@ pub struct Averages {
 }
 
 impl Averages {
-    /// The averages of a convention by name.
-    pub fn convention(&self, name: &str) -> Option<&ConventionAverages> {
-        self.conventions.iter().find(|c| c.boundary == name)
+    /// The averages of a convention.
+    pub fn convention(&self, boundary: graph_persistence::Boundary) -> Option<&ConventionAverages> {
+        self.conventions.iter().find(|c| c.boundary == boundary)
     }
 
-    /// Mean and std of a named statistic of a convention (NaN when absent).
-    pub fn get(&self, boundary: &str, stat: &str) -> Stat {
+    /// A statistic of a convention (empty, with NaN mean, where the run has none: a
+    /// spanning measure under `open`, say).
+    pub fn get(&self, boundary: graph_persistence::Boundary, m: Measure) -> Stat {
         self.convention(boundary)
-            .and_then(|c| c.stats.get(stat).copied())
+            .and_then(|c| c.stats.get(&m).copied())
             .unwrap_or_default()
     }
 }
@@ -155,10 +242,6 @@ pub struct NetworkMetadata {
     /// What the columns of each file mean.
     pub columns: BTreeMap<String, String>,
 }
-
-/// Names of the spanning columns.
-const SPAN_RANK: [&str; 3] = ["span_rank1", "span_rank2", "span_rank3"];
-const SPAN_AXIS: [&str; 3] = ["span_x", "span_y", "span_z"];
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> NetworkError + '_ {
     move |source| NetworkError::Io {
@@ -468,66 +551,72 @@ pub fn averages(
     for (bi, b) in BOUNDARIES.iter().enumerate() {
         let rows: Vec<_> = kept.iter().filter_map(|r| r.results.get(bi)).collect();
         let mut stats = BTreeMap::new();
-        let mut put = |name: &str, v: Vec<f64>| {
-            stats.insert(name.to_string(), Stat::of(v));
+        let mut put = |m: Measure, v: Vec<f64>| {
+            stats.insert(m, Stat::of(v));
         };
-        put("tau0", rows.iter().map(|r| r.tau0).collect());
-        put("tau1", rows.iter().map(|r| r.tau1).collect());
-        put("tau0_per_n", rows.iter().map(|r| r.tau0 / n).collect());
-        put("tau1_per_n", rows.iter().map(|r| r.tau1 / n).collect());
-        put("edges", rows.iter().map(|r| r.edges as f64).collect());
+        put(Measure::Tau0, rows.iter().map(|r| r.tau0).collect());
+        put(Measure::Tau1, rows.iter().map(|r| r.tau1).collect());
+        put(Measure::Tau0PerN, rows.iter().map(|r| r.tau0 / n).collect());
+        put(Measure::Tau1PerN, rows.iter().map(|r| r.tau1 / n).collect());
         put(
-            "edges_per_n",
+            Measure::Edges,
+            rows.iter().map(|r| r.edges as f64).collect(),
+        );
+        put(
+            Measure::EdgesPerN,
             rows.iter().map(|r| r.edges as f64 / n).collect(),
         );
         put(
-            "beta0_end",
+            Measure::Beta0End,
             rows.iter().map(|r| r.beta0_end as f64).collect(),
         );
         put(
-            "beta1_end",
+            Measure::Beta1End,
             rows.iter().map(|r| r.beta1_end as f64).collect(),
         );
-        put("loops", rows.iter().map(|r| r.loops as f64).collect());
         put(
-            "fabric_anisotropy",
+            Measure::Loops,
+            rows.iter().map(|r| r.loops as f64).collect(),
+        );
+        put(
+            Measure::FabricAnisotropy,
             kept.iter()
                 .filter_map(|r| r.fabric.map(|f| f.anisotropy))
                 .collect(),
         );
         // Principal angles sit near the compression axis (135°), far from the wrap at 0/180.
         put(
-            "fabric_angle",
+            Measure::FabricAngle,
             kept.iter()
                 .filter_map(|r| r.fabric.map(|f| f.angle_deg))
                 .collect(),
         );
         put(
-            "frictional_fraction",
+            Measure::FrictionalFraction,
             kept.iter()
                 .filter(|r| r.counts.contacts > 0)
                 .map(|r| r.counts.frictional as f64 / r.counts.contacts as f64)
                 .collect(),
         );
         put(
-            "winding_loops",
+            Measure::WindingLoops,
             rows.iter().map(|r| r.winding_loops as f64).collect(),
         );
         // Invariants of the network (unlike the fraction of loops whose fundamental cycle
         // winds, which measured the spanning forest).
         put(
-            "winding_loops_per_component",
+            Measure::WindingLoopsPerComponent,
             rows.iter()
                 .filter(|r| r.beta0_end > 0)
                 .map(|r| r.winding_loops as f64 / r.beta0_end as f64)
                 .collect(),
         );
         put(
-            "winding_rank",
+            Measure::WindingRank,
             rows.iter().map(|r| r.winding_rank as f64).collect(),
         );
         let mut spanning_fraction = BTreeMap::new();
-        for (names, pick) in [(SPAN_RANK, 0usize), (SPAN_AXIS, 1usize)] {
+        for (names, pick) in [(Measure::SPAN_RANK, 0usize), (Measure::SPAN_AXIS, 1usize)] {
             for (k, name) in names.iter().enumerate() {
                 let vals: Vec<Option<f64>> = rows
                     .iter()
@@ -547,14 +636,13 @@ pub fn averages(
                 }
                 let hit: Vec<f64> = vals.iter().filter_map(|v| *v).collect();
                 if !rows.is_empty() {
-                    spanning_fraction
-                        .insert(name.to_string(), hit.len() as f64 / rows.len() as f64);
+                    spanning_fraction.insert(*name, hit.len() as f64 / rows.len() as f64);
                 }
-                stats.insert(name.to_string(), Stat::of(hit));
+                stats.insert(*name, Stat::of(hit));
             }
         }
         conventions.push(ConventionAverages {
-            boundary: boundary_name(*b).to_string(),
+            boundary: *b,
             frames: rows.len(),
             stats,
             spanning_fraction,
@@ -586,7 +674,7 @@ fn write_averages_csv(path: &Path, avg: &Averages) -> Result<(), NetworkError> {
     };
     for c in &avg.conventions {
         for (k, st) in &c.stats {
-            row(&c.boundary, k, st);
+            row(boundary_name(c.boundary), k.as_str(), st);
         }
     }
     if let Some(r) = &avg.rheology {
@@ -595,7 +683,8 @@ fn write_averages_csv(path: &Path, avg: &Averages) -> Result<(), NetworkError> {
     }
     for c in &avg.conventions {
         for (k, f) in &c.spanning_fraction {
-            let _ = writeln!(s, "{},{}_fraction,{},,{},", c.boundary, k, f, c.frames);
+            let b = boundary_name(c.boundary);
+            let _ = writeln!(s, "{b},{k}_fraction,{f},,{},", c.frames);
         }
     }
     if let Some(r) = &avg.rheology {

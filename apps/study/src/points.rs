@@ -97,8 +97,11 @@ fn finished_row(p: &PointData) -> String {
     let mut s = String::new();
     {
         let a = &p.averages;
-        let both = |q: &str| {
-            let (o, r) = (a.get("open", q), a.get("periodic", q));
+        let both = |q: crate::network::Measure| {
+            let (o, r) = (
+                a.get(graph_persistence::Boundary::Open, q),
+                a.get(graph_persistence::Boundary::Periodic, q),
+            );
             format!(
                 "{},{},{},{}",
                 num(o.mean),
@@ -107,9 +110,15 @@ fn finished_row(p: &PointData) -> String {
                 num(r.sem)
             )
         };
-        let ff: Stat = a.get("periodic", "frictional_fraction");
+        let ff: Stat = a.get(
+            graph_persistence::Boundary::Periodic,
+            crate::network::Measure::FrictionalFraction,
+        );
         let rheo = a.rheology.as_ref();
-        let tau1 = a.get("periodic", "tau1_per_n");
+        let tau1 = a.get(
+            graph_persistence::Boundary::Periodic,
+            crate::network::Measure::Tau1PerN,
+        );
         let _ = writeln!(
             s,
             "{},{},{},{},{},{},finished,{},{},{},{},{},{},{},{},{},{},{},{},{}",
@@ -123,13 +132,28 @@ fn finished_row(p: &PointData) -> String {
             num(rheo.and_then(|r| r.eta_r_err)),
             num(ff.mean),
             num(ff.sem),
-            both("tau0_per_n"),
-            both("tau1_per_n"),
+            both(crate::network::Measure::Tau0PerN),
+            both(crate::network::Measure::Tau1PerN),
             tau1.n,
             num(Some(tau1.effective_n())),
-            num(a.get("periodic", "winding_loops_per_component").mean),
-            num(a.get("periodic", "winding_rank").mean),
-            num(a.get("periodic", "span_rank1").mean),
+            num(a
+                .get(
+                    graph_persistence::Boundary::Periodic,
+                    crate::network::Measure::WindingLoopsPerComponent
+                )
+                .mean),
+            num(a
+                .get(
+                    graph_persistence::Boundary::Periodic,
+                    crate::network::Measure::WindingRank
+                )
+                .mean),
+            num(a
+                .get(
+                    graph_persistence::Boundary::Periodic,
+                    crate::network::Measure::SpanRank1
+                )
+                .mean),
             p.point.seed,
             text(&p.simulator),
         );

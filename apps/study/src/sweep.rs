@@ -19,6 +19,7 @@
 //! flow stopped under the imposed stress), not a failure: it has no steady state to analyse,
 //! so it gets no network and `summary.csv` gives it one row, `outcome` `jammed`.
 
+use crate::network::Measure;
 use crate::network::{analyse_and_write, files, read_averages, NetworkOptions};
 use crate::source::load_run;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -571,7 +572,7 @@ impl Sweep {
                 continue;
             };
             for c in &avg.conventions {
-                let g = |k: &str| c.stats.get(k).copied().unwrap_or_default();
+                let g = |m: Measure| c.stats.get(&m).copied().unwrap_or_default();
                 let _ = writeln!(
                     s,
                     "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},finished",
@@ -580,23 +581,23 @@ impl Sweep {
                     p.phi,
                     p.particles,
                     p.stress,
-                    c.boundary,
+                    crate::analysis::boundary_name(c.boundary),
                     c.frames,
-                    f(g("tau0").mean),
-                    f(g("tau0").std),
-                    f(g("tau1").mean),
-                    f(g("tau1").std),
-                    f(g("tau0_per_n").mean),
-                    f(g("tau0_per_n").std),
-                    f(g("tau1_per_n").mean),
-                    f(g("tau1_per_n").std),
-                    f(g("edges").mean),
-                    f(g("loops").mean),
-                    f(g("winding_loops").mean),
-                    f(g("winding_loops_per_component").mean),
-                    f(g("winding_rank").mean),
-                    f(g("span_rank1").mean),
-                    f(c.spanning_fraction.get("span_rank1").copied()),
+                    f(g(Measure::Tau0).mean),
+                    f(g(Measure::Tau0).std),
+                    f(g(Measure::Tau1).mean),
+                    f(g(Measure::Tau1).std),
+                    f(g(Measure::Tau0PerN).mean),
+                    f(g(Measure::Tau0PerN).std),
+                    f(g(Measure::Tau1PerN).mean),
+                    f(g(Measure::Tau1PerN).std),
+                    f(g(Measure::Edges).mean),
+                    f(g(Measure::Loops).mean),
+                    f(g(Measure::WindingLoops).mean),
+                    f(g(Measure::WindingLoopsPerComponent).mean),
+                    f(g(Measure::WindingRank).mean),
+                    f(g(Measure::SpanRank1).mean),
+                    f(c.spanning_fraction.get(&Measure::SpanRank1).copied()),
                     f(avg.rheology.as_ref().and_then(|r| r.shear_rate.mean)),
                     f(avg.rheology.as_ref().and_then(|r| r.eta_r)),
                 );

@@ -190,7 +190,10 @@ fn run_variant(scene: &Scene, stress: f64, v: &Variant, dir: &Path) -> Result<Me
         seconds_per_strain: wall / scene.strain,
         steps_per_strain: summary.steps as f64 / scene.strain,
         eta_r: summary.viscosity,
-        tau1_per_n: averages.get("periodic", "tau1_per_n"),
+        tau1_per_n: averages.get(
+            graph_persistence::Boundary::Periodic,
+            crate::network::Measure::Tau1PerN,
+        ),
         mean_overlap: summary.mean_overlap,
     })
 }

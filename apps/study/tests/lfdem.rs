@@ -81,11 +81,28 @@ fn a_3d_lfdem_folder_gives_3d_shifts_and_a_lubrication_only_frame_gives_an_empty
     let f = avg.facts.clone().unwrap();
     assert_eq!((f.dim, f.particles), (3, 500));
     assert!((f.phi - 0.56).abs() < 0.005, "{}", f.phi);
-    let tau1 = avg.get("periodic", "tau1");
+    let tau1 = avg.get(
+        graph_persistence::Boundary::Periodic,
+        study::network::Measure::Tau1,
+    );
     assert_eq!(tau1.n, 2);
 
     let out2 = tempfile::tempdir().unwrap();
     let avg = run_network(&data("2d-N100-phi0.78-sigma10"), out2.path(), &quiet()).unwrap();
-    assert_eq!(avg.get("open", "edges").mean, Some(0.0));
-    assert_eq!(avg.get("periodic", "tau0").mean, Some(0.0));
+    assert_eq!(
+        avg.get(
+            graph_persistence::Boundary::Open,
+            study::network::Measure::Edges
+        )
+        .mean,
+        Some(0.0)
+    );
+    assert_eq!(
+        avg.get(
+            graph_persistence::Boundary::Periodic,
+            study::network::Measure::Tau0
+        )
+        .mean,
+        Some(0.0)
+    );
 }

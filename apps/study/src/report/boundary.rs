@@ -267,13 +267,34 @@ pub fn boundary_rows(points: &[PointData]) -> Vec<BoundaryRow> {
                 phi: p.point.phi,
                 stress: p.point.stress,
                 particles: p.n(),
-                open_tau0: a.get("open", "tau0_per_n"),
-                periodic_tau0: a.get("periodic", "tau0_per_n"),
-                open_tau1: a.get("open", "tau1_per_n"),
-                periodic_tau1: a.get("periodic", "tau1_per_n"),
-                winding_per_component: a.get("periodic", "winding_loops_per_component"),
-                winding_rank: a.get("periodic", "winding_rank"),
-                span_rank1: a.get("periodic", "span_rank1"),
+                open_tau0: a.get(
+                    graph_persistence::Boundary::Open,
+                    crate::network::Measure::Tau0PerN,
+                ),
+                periodic_tau0: a.get(
+                    graph_persistence::Boundary::Periodic,
+                    crate::network::Measure::Tau0PerN,
+                ),
+                open_tau1: a.get(
+                    graph_persistence::Boundary::Open,
+                    crate::network::Measure::Tau1PerN,
+                ),
+                periodic_tau1: a.get(
+                    graph_persistence::Boundary::Periodic,
+                    crate::network::Measure::Tau1PerN,
+                ),
+                winding_per_component: a.get(
+                    graph_persistence::Boundary::Periodic,
+                    crate::network::Measure::WindingLoopsPerComponent,
+                ),
+                winding_rank: a.get(
+                    graph_persistence::Boundary::Periodic,
+                    crate::network::Measure::WindingRank,
+                ),
+                span_rank1: a.get(
+                    graph_persistence::Boundary::Periodic,
+                    crate::network::Measure::SpanRank1,
+                ),
             });
         }
     }

@@ -16,7 +16,12 @@ pub(super) fn fig10_fabric(points: &[PointData], out: &Path) -> Result<Vec<Figur
             c,
             v,
             x,
-            |p| p.averages.get("periodic", "fabric_anisotropy"),
+            |p| {
+                p.averages.get(
+                    graph_persistence::Boundary::Periodic,
+                    crate::network::Measure::FabricAnisotropy,
+                )
+            },
             false,
         ));
         angle.push(stat_series(
@@ -24,7 +29,12 @@ pub(super) fn fig10_fabric(points: &[PointData], out: &Path) -> Result<Vec<Figur
             c,
             v,
             x,
-            |p| p.averages.get("periodic", "fabric_angle"),
+            |p| {
+                p.averages.get(
+                    graph_persistence::Boundary::Periodic,
+                    crate::network::Measure::FabricAngle,
+                )
+            },
             false,
         ));
     }

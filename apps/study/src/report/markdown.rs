@@ -68,14 +68,27 @@ pub(super) fn write_markdown(
                 p.point.phi,
                 p.n(),
                 p.point.stress,
-                a.convention("periodic").map_or(0, |c| c.frames),
+                a.convention(graph_persistence::Boundary::Periodic)
+                    .map_or(0, |c| c.frames),
                 a.rheology
                     .as_ref()
                     .and_then(|r| r.eta_r)
                     .map_or("–".into(), |e| format!("{e:.2}")),
-                a.get("periodic", "tau0").show(2),
-                a.get("periodic", "tau1").show(2),
-                a.get("open", "tau1").show(2),
+                a.get(
+                    graph_persistence::Boundary::Periodic,
+                    crate::network::Measure::Tau0
+                )
+                .show(2),
+                a.get(
+                    graph_persistence::Boundary::Periodic,
+                    crate::network::Measure::Tau1
+                )
+                .show(2),
+                a.get(
+                    graph_persistence::Boundary::Open,
+                    crate::network::Measure::Tau1
+                )
+                .show(2),
             );
         }
         s.push('\n');

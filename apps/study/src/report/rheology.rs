@@ -2,6 +2,9 @@
 //! with the paper's critical fit.
 
 use super::*;
+use crate::analysis::boundary_name;
+use crate::network::Measure;
+use graph_persistence::Boundary;
 
 // ---------------------------------------------------------------- figure 1
 
@@ -128,11 +131,12 @@ pub(super) fn fig7_viscosity_topology(
             .iter()
             .find(|(d, _)| *d == dim)
             .map_or(f64::NAN, |x| x.1);
-        for (c, b) in ["open", "periodic"].iter().enumerate() {
+        for (c, boundary) in [Boundary::Open, Boundary::Periodic].into_iter().enumerate() {
+            let b = boundary_name(boundary);
             let fit_points: Vec<FitPoint> = pts
                 .iter()
                 .map(|p| {
-                    let tau = p.averages.get(b, "tau1_per_n");
+                    let tau = p.averages.get(boundary, Measure::Tau1PerN);
                     FitPoint {
                         t: tau.m(),
                         t_err: tau.e(),

@@ -2,6 +2,8 @@
 //! particle and the spanning thresholds.
 
 use super::*;
+use crate::network::Measure;
+use graph_persistence::Boundary;
 
 // ---------------------------------------------------------------- figure 4
 
@@ -13,16 +15,17 @@ pub(super) fn fig4_total_persistence(
     let mut charts = Vec::new();
     let mut any = false;
     for dim in [2usize, 3] {
-        for (q, sym) in [("tau0", "τ0"), ("tau1", "τ1")] {
+        for (q, sym) in [(Measure::Tau0, "τ0"), (Measure::Tau1, "τ1")] {
             let mut series = Vec::new();
             for (c, (k, v)) in gs.iter().filter(|(k, _)| k.0 == dim).enumerate() {
-                for (b, dashed) in [("periodic", false), ("open", true)] {
+                for (boundary, dashed) in [(Boundary::Periodic, false), (Boundary::Open, true)] {
+                    let b = crate::analysis::boundary_name(boundary);
                     series.push(stat_series(
                         format!("{} ({b})", group_label(k)),
                         c,
                         v,
                         |p| p.point.stress,
-                        |p| p.averages.get(b, q),
+                        |p| p.averages.get(boundary, q),
                         dashed,
                     ));
                 }
@@ -280,14 +283,14 @@ pub(super) fn fig8_spanning(points: &[PointData], out: &Path) -> Result<Vec<Figu
     for (c, (k, v)) in gs.iter().enumerate() {
         let ranks = if k.0 == 2 { 2 } else { 3 };
         for r in 1..=ranks {
-            let name = format!("span_rank{r}");
+            let name = Measure::SPAN_RANK[r - 1];
             let dashed = r > 1;
             thr.push(stat_series(
                 format!("{} rank {r}", group_label(k)),
                 c,
                 v,
                 |p| p.point.stress,
-                |p| p.averages.get("periodic", &name),
+                |p| p.averages.get(Boundary::Periodic, name),
                 dashed,
             ));
             frac.push(Series {
@@ -297,7 +300,7 @@ pub(super) fn fig8_spanning(points: &[PointData], out: &Path) -> Result<Vec<Figu
                     .map(|p| {
                         let f = p
                             .averages
-                            .convention("periodic")
+                            .convention(graph_persistence::Boundary::Periodic)
                             .and_then(|c| c.spanning_fraction.get(&name).copied())
                             .unwrap_or(f64::NAN);
                         (p.point.stress, f)
