@@ -187,12 +187,26 @@ fn compare<S: Space>(config: &Config, rows: &[Row], plan: &Plan) {
         plan.spacing,
         plan.transient
     );
+    let record = std::env::var_os("SCHEME_PAIRS_RECORD").map(std::path::PathBuf::from);
+    let done = record.as_deref().map(read_record).unwrap_or_default();
     let mut base = Simulation::<S>::new(config).expect("initial configuration");
     shear(&mut base, plan.transient);
     let mut table = vec![Vec::new(); rows.len()];
     for w in 0..plan.windows {
         let start = base.strain;
         let mut line = format!("window {w} (strain {start:.2}), η_r [while settling]:");
+        let recorded: Vec<&Window> = (0..rows.len()).filter_map(|k| done.get(&(w, k))).collect();
+        if recorded.len() == rows.len() {
+            // Measured by an earlier session (the runs are deterministic): only the base run
+            // moves on.
+            for (k, m) in recorded.into_iter().enumerate() {
+                line += &format!(" {:.1}", m.viscosity);
+                table[k].push(m.clone());
+            }
+            println!("{line} (recorded)");
+            shear(&mut base, start + plan.spacing);
+            continue;
+        }
         for (k, row) in rows.iter().enumerate() {
             let mut c = config.clone();
             (row.apply)(&mut c);
@@ -209,6 +223,9 @@ fn compare<S: Space>(config: &Config, rows: &[Row], plan: &Plan) {
             table[k].push(m);
         }
         println!("{line}");
+        if let Some(path) = &record {
+            append_record(path, w, &table);
+        }
         shear(&mut base, start + plan.spacing);
     }
     println!(
@@ -252,6 +269,55 @@ fn compare<S: Space>(config: &Config, rows: &[Row], plan: &Plan) {
 
 /// Shears to strain `end`; η_r = σ̃ Δt / Δγ and the time-averaged frictional fraction of the
 /// contacts over the way.
+/// With `SCHEME_PAIRS_RECORD=FILE`, every finished window's measurements are appended to FILE
+/// (`W K viscosity frictional steps seconds` per row), and a rerun with the same arguments
+/// and FILE skips the windows it holds: a comparison of hours survives a killed session.
+fn read_record(path: &std::path::Path) -> std::collections::HashMap<(usize, usize), Window> {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let mut out = std::collections::HashMap::new();
+    for line in text.lines() {
+        let f: Vec<&str> = line.split_whitespace().collect();
+        let parsed = (|| {
+            Some((
+                (f.first()?.parse().ok()?, f.get(1)?.parse().ok()?),
+                Window {
+                    viscosity: f.get(2)?.parse().ok()?,
+                    frictional: f.get(3)?.parse().ok()?,
+                    steps: f.get(4)?.parse().ok()?,
+                    seconds: f.get(5)?.parse().ok()?,
+                    failure: None,
+                },
+            ))
+        })();
+        if let (Some((key, w)), 6) = (parsed, f.len()) {
+            out.insert(key, w);
+        }
+    }
+    out
+}
+
+/// Appends window `w` of every row (the last entry of each) to the record.
+fn append_record(path: &std::path::Path, w: usize, table: &[Vec<Window>]) {
+    use std::io::Write;
+    let mut text = String::new();
+    for (k, windows) in table.iter().enumerate() {
+        if let Some(m) = windows.last().filter(|m| m.failure.is_none()) {
+            text += &format!(
+                "{w} {k} {} {} {} {}\n",
+                m.viscosity, m.frictional, m.steps, m.seconds
+            );
+        }
+    }
+    let mut f = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(path)
+        .expect("the record file can be written");
+    f.write_all(text.as_bytes())
+        .and_then(|()| f.sync_data())
+        .expect("the record file can be written");
+}
+
 /// A row whose step fails (an explicit step beyond its stability) reports the failure and a
 /// NaN viscosity instead of ending the comparison.
 fn shear<S: Space>(sim: &mut Simulation<S>, end: f64) -> Window {
