@@ -18,7 +18,7 @@ use crate::graph::{GraphError, WeightedGraph};
 use crate::lattice::{Combination, Lattice};
 use crate::summary::BettiCurve;
 use crate::triangles;
-use crate::unionfind::{add, sub, UnionFind};
+use crate::unionfind::{add, sub, PlainUnionFind, UnionFind};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -351,6 +351,14 @@ fn compute<'g>(
     }
     let n = graph.vertex_count();
     let edges = graph.edges();
+    if !periodic
+        && !want_cycles
+        && !options.triangles
+        && graph.vertex_values().is_none()
+        && n <= PlainUnionFind::MAX_LEN
+    {
+        return Ok((plain(graph, options, limit_key)?, None));
+    }
 
     // Select and sort the edges of the complex.
     let mut cut_edges = 0;
@@ -635,6 +643,136 @@ fn compute<'g>(
     Ok((p, cycles))
 }
 
+/// The filtration in its commonest form: open boundary, no triangles, no cycles, no explicit
+/// vertex values. The same elder rule as [`compute`] on a leaner path: the sort carries each
+/// edge's endpoints instead of its index (its stability keeps the tie-break by index), so the
+/// pass over the sorted edges reads them in order instead of at random; the union-find holds
+/// 4 bytes per vertex; and the points are written straight into the diagrams, loops in their
+/// final order, components sorted only where ties in their deaths ask for it.
+fn plain(
+    graph: &WeightedGraph,
+    options: &Options,
+    limit_key: f64,
+) -> Result<Persistence, PersistenceError> {
+    let order = options.order;
+    let sign = order.sign();
+    let n = graph.vertex_count();
+    let edges = graph.edges();
+    let mut cut_edges = 0;
+    let mut excluded_edges = 0;
+    let mut sorted: Vec<(u64, [u32; 2])> = Vec::with_capacity(edges.len());
+    for e in edges {
+        if e.is_shifted() {
+            cut_edges += 1;
+            continue;
+        }
+        let key = sign * e.weight;
+        if key > limit_key {
+            excluded_edges += 1;
+            continue;
+        }
+        // Endpoints are below the vertex count, itself at most `PlainUnionFind::MAX_LEN`.
+        sorted.push((crate::sort::sortable(key), [e.u as u32, e.v as u32]));
+    }
+    crate::sort::sort_records(&mut sorted);
+
+    let mut uf = PlainUnionFind::try_new(n).ok_or(PersistenceError::TooLarge {
+        vertices: n,
+        bytes: n.saturating_mul(12),
+    })?;
+    let keep_zero = options.keep_zero;
+    let mut d0: Vec<PersistencePair> = Vec::with_capacity(n.min(sorted.len() + 1));
+    let mut d1: Vec<PersistencePair> = Vec::with_capacity(sorted.len().saturating_sub(n));
+    // Deaths arrive in filtration order; births need sorting only within equal deaths.
+    let mut d0_sorted = true;
+    let mut last = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+    // The endpoints' nodes are asked for well ahead, their parents' nodes once those are in.
+    const AHEAD: usize = 16;
+    for (rank, &(bits, [u, v])) in sorted.iter().enumerate() {
+        if let Some(&(_, [a, b])) = sorted.get(rank + AHEAD) {
+            uf.prefetch(a);
+            uf.prefetch(b);
+        }
+        if let Some(&(_, [a, b])) = sorted.get(rank + AHEAD / 2) {
+            uf.prefetch_parent(a);
+            uf.prefetch_parent(b);
+        }
+        let key = crate::sort::unsortable(bits);
+        let ru = uf.enter_and_find(u, key);
+        let rv = uf.enter_and_find(v, key);
+        if ru == rv {
+            // Every loop is essential here, born in filtration order: d1's final order.
+            d1.push(PersistencePair::new(sign * key, None));
+            continue;
+        }
+        let (bu, bv) = (uf.birth(ru), uf.birth(rv));
+        // The elder rule: the component born later dies; ties go to the larger root.
+        let young = if (bu, ru) > (bv, rv) { bu } else { bv };
+        if keep_zero || young != key {
+            if key == last.0 && young.total_cmp(&last.1).is_lt() {
+                d0_sorted = false;
+            }
+            last = (key, young);
+            d0.push(PersistencePair::new(sign * young, Some(sign * key)));
+        }
+        uf.union_roots(ru, rv);
+    }
+    if !d0_sorted {
+        sort_pairs(&mut d0, sign);
+    }
+    // The components that never die, by birth (ties in vertex order).
+    let mut essential: Vec<(u64, ())> = uf
+        .roots()
+        .map(|b| (crate::sort::sortable(b), ()))
+        .collect();
+    crate::sort::sort_records(&mut essential);
+    d0.extend(
+        essential
+            .iter()
+            .map(|&(b, ())| PersistencePair::new(sign * crate::sort::unsortable(b), None)),
+    );
+    debug_assert!(d0.is_sorted_by(|a, b| pair_order(a, b, sign).is_le()));
+    debug_assert!(d1.is_sorted_by(|a, b| pair_order(a, b, sign).is_le()));
+
+    // The filtration's end, in value space.
+    let end = match order {
+        Order::Superlevel if options.floor.is_finite() => options.floor,
+        Order::Sublevel if options.ceiling.is_finite() => options.ceiling,
+        _ => {
+            let last_edge = sorted.last().map(|&(b, _)| crate::sort::unsortable(b));
+            let last_vertex = uf
+                .entered_births()
+                .fold(None, |m: Option<f64>, k| Some(m.map_or(k, |m| m.max(k))));
+            let last = match (last_edge, last_vertex) {
+                (Some(a), Some(b)) => Some(a.max(b)),
+                (a, b) => a.or(b),
+            };
+            sign * last.unwrap_or(0.0)
+        }
+    };
+    Ok(Persistence {
+        order,
+        boundary: options.boundary,
+        end,
+        vertices: n,
+        edges: sorted.len(),
+        excluded_edges,
+        cut_edges,
+        triangles: 0,
+        diagrams: vec![
+            Diagram {
+                dimension: 0,
+                pairs: d0,
+            },
+            Diagram {
+                dimension: 1,
+                pairs: d1,
+            },
+        ],
+        spanning: None,
+    })
+}
+
 /// Persistence of many graphs in parallel (rayon), in input order.
 pub fn persistence_batch(
     graphs: &[WeightedGraph],
@@ -652,6 +790,14 @@ fn widen(w: [i32; 3]) -> [i64; 3] {
 /// The pairs come out of the filtration nearly in this order (deaths in order, loops by
 /// birth), so the common case is one check and no sort.
 fn sort_pairs(pairs: &mut [PersistencePair], sign: f64) {
+    let order = |a: &PersistencePair, b: &PersistencePair| pair_order(a, b, sign);
+    if !pairs.is_sorted_by(|a, b| order(a, b).is_le()) {
+        pairs.sort_by(order);
+    }
+}
+
+/// The order of [`sort_pairs`].
+fn pair_order(a: &PersistencePair, b: &PersistencePair, sign: f64) -> std::cmp::Ordering {
     let key = |p: &PersistencePair| {
         (
             p.death.is_none(),
@@ -659,15 +805,10 @@ fn sort_pairs(pairs: &mut [PersistencePair], sign: f64) {
             sign * p.birth,
         )
     };
-    let order = |a: &PersistencePair, b: &PersistencePair| {
-        let (ka, kb) = (key(a), key(b));
-        ka.0.cmp(&kb.0)
-            .then(ka.1.total_cmp(&kb.1))
-            .then(ka.2.total_cmp(&kb.2))
-    };
-    if !pairs.is_sorted_by(|a, b| order(a, b).is_le()) {
-        pairs.sort_by(order);
-    }
+    let (ka, kb) = (key(a), key(b));
+    ka.0.cmp(&kb.0)
+        .then(ka.1.total_cmp(&kb.1))
+        .then(ka.2.total_cmp(&kb.2))
 }
 
 /// [`sort_pairs`], carrying a tag per pair along.

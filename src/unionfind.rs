@@ -150,6 +150,137 @@ impl UnionFind {
     }
 }
 
+/// The union-find of a filtration without lattice offsets, packed for speed: a vertex's
+/// 16 bytes hold its parent (or, at a root, its rank; or the mark of a vertex not yet
+/// entered) and its birth key (the component's oldest at a root), so a `find` step and the
+/// birth lookup of a merge read one cache line each. It makes the same choices as
+/// [`UnionFind`] (union by rank, ties to the first root, path halving), so it builds the same
+/// trees.
+pub(crate) struct PlainUnionFind {
+    nodes: Vec<PlainNode>,
+}
+
+#[derive(Clone, Copy)]
+struct PlainNode {
+    /// Parent index (below [`PlainUnionFind::MAX_LEN`]), or a root's code.
+    parent: u32,
+    birth: f64,
+}
+
+/// Marks a vertex that has not entered the filtration.
+const ABSENT: u32 = u32::MAX;
+/// A root of rank `r` holds `RANK0 - r`; ranks stay below 64.
+const RANK0: u32 = u32::MAX - 1;
+/// Values from here up are codes, not parents.
+const CODES: u32 = u32::MAX - 64;
+
+impl PlainUnionFind {
+    /// The most vertices it can index (the codes take the top of the `u32` range).
+    pub(crate) const MAX_LEN: usize = CODES as usize;
+
+    /// `n` vertices, none entered; `None` when the table cannot be allocated.
+    pub(crate) fn try_new(n: usize) -> Option<Self> {
+        assert!(n <= Self::MAX_LEN);
+        let mut nodes = Vec::new();
+        nodes.try_reserve_exact(n).ok()?;
+        // The birth of a vertex is written when it enters.
+        nodes.resize(
+            n,
+            PlainNode {
+                parent: ABSENT,
+                birth: 0.0,
+            },
+        );
+        Some(PlainUnionFind { nodes })
+    }
+
+    /// Hints the memory system that `x` will be looked up soon.
+    #[inline]
+    pub(crate) fn prefetch(&self, x: u32) {
+        if let Some(node) = self.nodes.get(x as usize) {
+            crate::prefetch::read(node);
+        }
+    }
+
+    /// Hints the memory system that the parent of `x` will be looked up soon (`x` itself
+    /// should be in cache by now, from an earlier [`PlainUnionFind::prefetch`]).
+    #[inline]
+    pub(crate) fn prefetch_parent(&self, x: u32) {
+        if let Some(node) = self.nodes.get(x as usize) {
+            if let Some(parent) = self.nodes.get(node.parent as usize) {
+                crate::prefetch::read(parent);
+            }
+        }
+    }
+
+    /// The root of `x`, halving the path; a vertex not yet entered enters at `key` as a
+    /// component of its own.
+    #[inline]
+    pub(crate) fn enter_and_find(&mut self, x: u32, key: f64) -> u32 {
+        let nodes = &mut self.nodes[..];
+        let mut r = x;
+        loop {
+            let p = nodes[r as usize].parent;
+            if p >= CODES {
+                if p == ABSENT {
+                    nodes[r as usize] = PlainNode {
+                        parent: RANK0,
+                        birth: key,
+                    };
+                }
+                return r;
+            }
+            let g = nodes[p as usize].parent;
+            if g >= CODES {
+                return p;
+            }
+            nodes[r as usize].parent = g;
+            r = g;
+        }
+    }
+
+    /// Birth key of root `x`: its component's oldest.
+    #[inline]
+    pub(crate) fn birth(&self, x: u32) -> f64 {
+        self.nodes[x as usize].birth
+    }
+
+    /// Joins the distinct roots `a` and `b` (union by rank, ties to `a`); the new root keeps
+    /// the older birth.
+    #[inline]
+    pub(crate) fn union_roots(&mut self, a: u32, b: u32) {
+        let (na, nb) = (self.nodes[a as usize], self.nodes[b as usize]);
+        // A smaller code is a higher rank.
+        let (root, child) = if na.parent <= nb.parent {
+            (a, b)
+        } else {
+            (b, a)
+        };
+        self.nodes[child as usize].parent = root;
+        let r = &mut self.nodes[root as usize];
+        if na.parent == nb.parent {
+            r.parent -= 1;
+        }
+        r.birth = na.birth.min(nb.birth);
+    }
+
+    /// The roots in vertex order with their births: the components that never die.
+    pub(crate) fn roots(&self) -> impl Iterator<Item = f64> + '_ {
+        self.nodes
+            .iter()
+            .filter(|n| (CODES..ABSENT).contains(&n.parent))
+            .map(|n| n.birth)
+    }
+
+    /// Birth keys of the entered vertices (roots: their component's oldest).
+    pub(crate) fn entered_births(&self) -> impl Iterator<Item = f64> + '_ {
+        self.nodes
+            .iter()
+            .filter(|n| n.parent != ABSENT)
+            .map(|n| n.birth)
+    }
+}
+
 #[inline]
 pub(crate) fn add(a: &mut [i32; 3], b: [i32; 3]) {
     for k in 0..3 {
