@@ -4,10 +4,17 @@
 //! their line numbers; [`WeightedGraph::from_csv`](crate::WeightedGraph::from_csv) builds a
 //! graph on them with the ids as vertex indices. Fields may be quoted and padded with spaces;
 //! a UTF-8 byte-order mark and blank lines are skipped.
+//!
+//! Plain lines (no quote, no carriage return but the one ending a line) are split and parsed
+//! here, bytes to numbers in one pass; the first line with a quote or a lone carriage return
+//! hands the rest of the input to the `csv` crate, which reads quoted fields (and their
+//! newlines) as the CSV standard has them. Both give the same rows and the same errors: a
+//! plain line that the one-pass parse does not take as it is (spaces, a `+`, a malformed
+//! number) goes through the same field checks as the `csv` crate's records.
 
 use crate::graph::{Edge, GraphError, WeightedGraph};
 use std::collections::VecDeque;
-use std::io::Read;
+use std::io::{Chain, Cursor, Read};
 
 const SHIFT_COLUMNS: [&str; 3] = ["shift_x", "shift_y", "shift_z"];
 
@@ -29,49 +36,149 @@ pub struct EdgeRow {
     pub shift: [i32; 3],
 }
 
+/// What a column holds, for the one-pass parse of plain lines.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Role {
+    Source,
+    Target,
+    Weight,
+    Shift(usize),
+    Other,
+}
+
 /// Reads the rows of a CSV edge list one at a time, each checked (field count, ids, a finite
 /// weight, no self-loop, integer shifts); an error names the source, the line and the problem.
 pub struct EdgeReader<R: Read> {
-    csv: ::csv::Reader<Newlines<R>>,
-    record: ::csv::ByteRecord,
+    input: Input<R>,
     source_name: String,
     names: Vec<String>,
     columns: [usize; 3],
     shift_columns: Vec<usize>,
+    roles: Vec<Role>,
 }
 
-/// The input as the CSV parser reads it, a UTF-8 byte-order mark skipped, remembering where
-/// the newlines fell: the parser's own line count skips blank lines and lags on `\r\n`, but
-/// its byte offsets are exact, and these turn them into lines.
+/// Where the records come from: plain lines, or the `csv` crate from some line on.
+enum Input<R: Read> {
+    Lines(Lines<R>),
+    Csv(Box<CsvInput<R>>),
+    /// Between the two, for a moment.
+    Switching,
+}
+
+/// The `csv` crate over what the line reader had buffered and the rest of the input.
+struct CsvInput<R: Read> {
+    csv: ::csv::Reader<Newlines<Chain<Cursor<Vec<u8>>, R>>>,
+    record: ::csv::ByteRecord,
+}
+
+/// The input in lines, read in large blocks; a UTF-8 byte-order mark skipped.
+struct Lines<R> {
+    inner: R,
+    buf: Vec<u8>,
+    /// Start of the next line in `buf`, and the end of the bytes read.
+    pos: usize,
+    end: usize,
+    eof: bool,
+    /// 1-based number of the next line.
+    line: u64,
+    started: bool,
+}
+
+const BLOCK: usize = 1 << 18;
+
+impl<R: Read> Lines<R> {
+    fn new(inner: R) -> Self {
+        Lines {
+            inner,
+            buf: vec![0; BLOCK],
+            pos: 0,
+            end: 0,
+            eof: false,
+            line: 1,
+            started: false,
+        }
+    }
+
+    /// Reads more input behind what is buffered; false at the end of the input.
+    fn fill(&mut self) -> std::io::Result<bool> {
+        if self.pos > 0 {
+            self.buf.copy_within(self.pos..self.end, 0);
+            self.end -= self.pos;
+            self.pos = 0;
+        }
+        if self.end == self.buf.len() {
+            // A line longer than the buffer.
+            self.buf.resize(2 * self.buf.len(), 0);
+        }
+        loop {
+            match self.inner.read(&mut self.buf[self.end..]) {
+                Ok(0) => {
+                    self.eof = true;
+                    return Ok(false);
+                }
+                Ok(k) => {
+                    self.end += k;
+                    return Ok(true);
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(e),
+            }
+        }
+    }
+
+    /// The next line as a range of `buf` (without its `\n`) and its number.
+    fn next_line(&mut self) -> std::io::Result<Option<(u64, usize, usize)>> {
+        if !self.started {
+            while self.end < 3 && !self.eof {
+                self.fill()?;
+            }
+            self.started = true;
+            if self.buf[..self.end].starts_with(b"\xef\xbb\xbf") {
+                self.pos = 3;
+            }
+        }
+        let mut searched = self.pos;
+        loop {
+            if let Some(i) = memchr::memchr(b'\n', &self.buf[searched..self.end]) {
+                let (start, stop) = (self.pos, searched + i);
+                self.pos = stop + 1;
+                let line = self.line;
+                self.line += 1;
+                return Ok(Some((line, start, stop)));
+            }
+            if self.eof {
+                if self.pos == self.end {
+                    return Ok(None);
+                }
+                let (start, stop) = (self.pos, self.end);
+                self.pos = self.end;
+                let line = self.line;
+                self.line += 1;
+                return Ok(Some((line, start, stop)));
+            }
+            let unsearched = self.end - self.pos;
+            self.fill()?;
+            searched = self.pos + unsearched;
+        }
+    }
+}
+
+/// The input as the CSV parser reads it, remembering where the newlines fell: the parser's
+/// own line count skips blank lines and lags on `\r\n`, but its byte offsets are exact, and
+/// these turn them into lines.
 struct Newlines<R> {
     inner: R,
     /// Bytes handed to the parser so far.
     offset: u64,
     /// Offsets of the newlines read but not yet passed by a query.
     pending: VecDeque<u64>,
-    /// Newlines before the last query's offset.
+    /// Newlines before the last query's offset (and before the first byte).
     passed: u64,
-    /// The first read is checked for a byte-order mark.
-    started: bool,
 }
 
 impl<R: Read> Read for Newlines<R> {
     fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
-        let mut n = self.inner.read(buf)?;
-        if !self.started {
-            // Fill up to the mark's length so that a short first read cannot split it.
-            while n < 3 && n < buf.len() {
-                match self.inner.read(&mut buf[n..])? {
-                    0 => break,
-                    k => n += k,
-                }
-            }
-            self.started = true;
-            if buf[..n].starts_with(b"\xef\xbb\xbf") {
-                buf.copy_within(3..n, 0);
-                n -= 3;
-            }
-        }
+        let n = self.inner.read(buf)?;
         let base = self.offset;
         self.pending
             .extend(memchr::memchr_iter(b'\n', &buf[..n]).map(|i| base + i as u64));
@@ -121,40 +228,89 @@ fn parse_id(s: &[u8]) -> Option<u64> {
     (x <= MAX_ID).then_some(x)
 }
 
+/// The line without its `\r\n` ending's `\r`, when nothing in it needs the CSV parser: no
+/// quote and no other carriage return (which the CSV standard takes as a line end).
+fn plain(line: &[u8]) -> Option<&[u8]> {
+    let line = line.strip_suffix(b"\r").unwrap_or(line);
+    memchr::memchr2(b'"', b'\r', line).is_none().then_some(line)
+}
+
+/// The plain line's fields.
+fn split(line: &[u8]) -> Vec<&[u8]> {
+    line.split(|&b| b == b',').collect()
+}
+
+/// Whether a record is blank: one field of spaces at most.
+fn blank<'a>(len: usize, first: impl FnOnce() -> &'a [u8]) -> bool {
+    len == 1 && trim(first()).is_empty()
+}
+
+/// Digits from `*at` up to a delimiter, as an id; `None` for anything else (the field is
+/// then checked the slow way).
+#[inline]
+fn quick_id(line: &[u8], at: &mut usize) -> Option<u64> {
+    let start = *at;
+    let mut x: u64 = 0;
+    let mut i = start;
+    while let Some(&b) = line.get(i) {
+        let d = b.wrapping_sub(b'0');
+        if d > 9 {
+            break;
+        }
+        if i - start == 19 {
+            return None;
+        }
+        x = x * 10 + d as u64;
+        i += 1;
+    }
+    *at = i;
+    (i > start && x <= MAX_ID).then_some(x)
+}
+
+/// An optional `-` and up to 10 digits as an `i32`.
+#[inline]
+fn quick_shift(line: &[u8], at: &mut usize) -> Option<i32> {
+    let negative = line.get(*at) == Some(&b'-');
+    let start = *at + negative as usize;
+    let mut x: i64 = 0;
+    let mut i = start;
+    while let Some(&b) = line.get(i) {
+        let d = b.wrapping_sub(b'0');
+        if d > 9 {
+            break;
+        }
+        if i - start == 10 {
+            return None;
+        }
+        x = x * 10 + d as i64;
+        i += 1;
+    }
+    *at = i;
+    if i == start {
+        return None;
+    }
+    i32::try_from(if negative { -x } else { x }).ok()
+}
+
 impl<R: Read> EdgeReader<R> {
     /// Reads the header (the first non-blank record): it must name `source`, `target` and
     /// `weight` (in any order, other columns ignored), and may name `shift_x[,shift_y[,shift_z]]`.
     pub fn new(reader: R, source_name: &str) -> Result<Self, GraphError> {
-        let csv = ::csv::ReaderBuilder::new()
-            .has_headers(false)
-            .flexible(true)
-            .buffer_capacity(1 << 16)
-            .from_reader(Newlines {
-                inner: reader,
-                offset: 0,
-                pending: VecDeque::new(),
-                passed: 0,
-                started: false,
-            });
         let mut this = EdgeReader {
-            csv,
-            record: ::csv::ByteRecord::new(),
+            input: Input::Lines(Lines::new(reader)),
             source_name: source_name.to_string(),
             names: Vec::new(),
             columns: [0; 3],
             shift_columns: Vec::new(),
+            roles: Vec::new(),
         };
-        let Some(line) = this.next_record()? else {
+        let Some((line, names)) = this.header()? else {
             return Err(this.error(
                 1,
                 "empty input: expected a header `source,target,weight`".into(),
             ));
         };
-        this.names = this
-            .record
-            .iter()
-            .map(|f| String::from_utf8_lossy(trim(f)).into_owned())
-            .collect();
+        this.names = names;
         let column = |name: &str| this.names.iter().position(|c| c == name);
         let mut columns = [0; 3];
         for (slot, name) in columns.iter_mut().zip(["source", "target", "weight"]) {
@@ -178,9 +334,89 @@ impl<R: Read> EdgeReader<R> {
                 format!("column `{extra}` given without the shift columns before it"),
             ));
         }
+        // A name given twice is read from its first column (as `position` finds it); the
+        // others are ignored, as any other column.
+        let mut roles = vec![Role::Other; this.names.len()];
+        for (&c, role) in columns
+            .iter()
+            .zip([Role::Source, Role::Target, Role::Weight])
+        {
+            roles[c] = role;
+        }
+        for (d, &c) in shift_columns.iter().enumerate() {
+            roles[c] = Role::Shift(d);
+        }
+        this.roles = roles;
         this.columns = columns;
         this.shift_columns = shift_columns;
         Ok(this)
+    }
+
+    /// The first non-blank record, as column names, and its line.
+    fn header(&mut self) -> Result<Option<(u64, Vec<String>)>, GraphError> {
+        let names = |fields: &mut dyn Iterator<Item = &[u8]>| -> Vec<String> {
+            fields
+                .map(|f| String::from_utf8_lossy(trim(f)).into_owned())
+                .collect()
+        };
+        while let Input::Lines(_) = self.input {
+            let Some((line, start, stop)) = self.next_line()? else {
+                return Ok(None);
+            };
+            let Input::Lines(lines) = &self.input else {
+                unreachable!("next_line keeps the line reader");
+            };
+            match plain(&lines.buf[start..stop]) {
+                Some(text) => {
+                    let fields = split(text);
+                    if !blank(fields.len(), || fields[0]) {
+                        return Ok(Some((line, names(&mut fields.into_iter()))));
+                    }
+                }
+                None => self.switch_to_csv(line, start),
+            }
+        }
+        let Some(line) = self.next_record()? else {
+            return Ok(None);
+        };
+        let Input::Csv(c) = &self.input else {
+            unreachable!("the csv crate reads from here on");
+        };
+        Ok(Some((line, names(&mut c.record.iter()))))
+    }
+
+    /// The next line of the line reader, with its read errors named.
+    fn next_line(&mut self) -> Result<Option<(u64, usize, usize)>, GraphError> {
+        let Input::Lines(lines) = &mut self.input else {
+            unreachable!("called on the line reader only");
+        };
+        let at = lines.line;
+        lines
+            .next_line()
+            .map_err(|e| self.error(at, format!("cannot read: {e}")))
+    }
+
+    /// From line `line`, which starts at `start` in the buffer, records come from the `csv`
+    /// crate.
+    fn switch_to_csv(&mut self, line: u64, start: usize) {
+        let Input::Lines(lines) = std::mem::replace(&mut self.input, Input::Switching) else {
+            unreachable!("switching from the line reader");
+        };
+        let rest = lines.buf[start..lines.end].to_vec();
+        let csv = ::csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .buffer_capacity(1 << 16)
+            .from_reader(Newlines {
+                inner: Cursor::new(rest).chain(lines.inner),
+                offset: 0,
+                pending: VecDeque::new(),
+                passed: line - 1,
+            });
+        self.input = Input::Csv(Box::new(CsvInput {
+            csv,
+            record: ::csv::ByteRecord::new(),
+        }));
     }
 
     /// Number of shift columns: 0 for a graph off the torus, else its periodic dimension.
@@ -202,15 +438,18 @@ impl<R: Read> EdgeReader<R> {
         }
     }
 
-    /// The next non-blank record into `self.record`, with its line.
+    /// The `csv` crate's next non-blank record into its `record`, with its line.
     fn next_record(&mut self) -> Result<Option<u64>, GraphError> {
+        let Input::Csv(c) = &mut self.input else {
+            unreachable!("called on the csv crate only");
+        };
         loop {
-            match self.csv.read_byte_record(&mut self.record) {
+            match c.csv.read_byte_record(&mut c.record) {
                 Ok(false) => return Ok(None),
                 Ok(true) => {}
                 Err(e) => {
-                    let at = self.csv.position().byte();
-                    let at = self.csv.get_mut().line_of(at);
+                    let at = c.csv.position().byte();
+                    let at = c.csv.get_mut().line_of(at);
                     let message = match e.kind() {
                         ::csv::ErrorKind::Io(io) => format!("cannot read: {io}"),
                         _ => format!("malformed CSV: {e}"),
@@ -220,16 +459,11 @@ impl<R: Read> EdgeReader<R> {
             }
             // The parser stops just past the record (past its `\n`, or its `\r`): the
             // record's last byte is on the line it ends on, less the newlines it quotes.
-            let end = self.csv.position().byte().saturating_sub(1);
-            let quoted = self
-                .record
-                .as_slice()
-                .iter()
-                .filter(|&&b| b == b'\n')
-                .count();
-            let line = self.csv.get_mut().line_of(end) - quoted as u64;
+            let end = c.csv.position().byte().saturating_sub(1);
+            let quoted = c.record.as_slice().iter().filter(|&&b| b == b'\n').count();
+            let line = c.csv.get_mut().line_of(end) - quoted as u64;
             // A line of spaces is blank too (the CSV reader skips only empty ones).
-            if self.record.len() == 1 && trim(&self.record[0]).is_empty() {
+            if blank(c.record.len(), || &c.record[0]) {
                 continue;
             }
             return Ok(Some(line));
@@ -238,24 +472,97 @@ impl<R: Read> EdgeReader<R> {
 
     /// The next data row, or `None` at the end of the input.
     pub fn next_row(&mut self) -> Result<Option<EdgeRow>, GraphError> {
+        while let Input::Lines(_) = self.input {
+            let Some((line, start, stop)) = self.next_line()? else {
+                return Ok(None);
+            };
+            let Input::Lines(lines) = &self.input else {
+                unreachable!("next_line keeps the line reader");
+            };
+            let Some(text) = plain(&lines.buf[start..stop]) else {
+                self.switch_to_csv(line, start);
+                break;
+            };
+            if let Some(row) = self.quick_row(line, text) {
+                return Ok(Some(row));
+            }
+            let fields = split(text);
+            if blank(fields.len(), || fields[0]) {
+                continue;
+            }
+            return self.row(line, fields.len(), |c| fields[c]).map(Some);
+        }
         let Some(line) = self.next_record()? else {
             return Ok(None);
         };
-        let r = &self.record;
-        if r.len() != self.names.len() {
+        let Input::Csv(c) = &self.input else {
+            unreachable!("the csv crate reads from here on");
+        };
+        self.row(line, c.record.len(), |k| &c.record[k]).map(Some)
+    }
+
+    /// A plain line parsed in one pass when every field is as a program writes it (bare
+    /// digits, a number, nothing around them); `None` sends it to the field checks, which
+    /// then take or refuse it.
+    #[inline]
+    fn quick_row(&self, line: u64, text: &[u8]) -> Option<EdgeRow> {
+        let mut at = 0;
+        let (mut source, mut target, mut weight) = (0, 0, 0.0);
+        let mut shift = [0i32; 3];
+        let last = self.roles.len().checked_sub(1)?;
+        for (c, role) in self.roles.iter().enumerate() {
+            match role {
+                Role::Source => source = quick_id(text, &mut at)?,
+                Role::Target => target = quick_id(text, &mut at)?,
+                Role::Weight => {
+                    let (w, used) = fast_float2::parse_partial::<f64, _>(&text[at..]).ok()?;
+                    weight = w;
+                    at += used;
+                }
+                Role::Shift(d) => shift[*d] = quick_shift(text, &mut at)?,
+                Role::Other => {
+                    at += memchr::memchr(b',', &text[at..]).unwrap_or(text.len() - at);
+                }
+            }
+            if c == last {
+                if at != text.len() {
+                    return None;
+                }
+            } else if text.get(at) == Some(&b',') {
+                at += 1;
+            } else {
+                return None;
+            }
+        }
+        (weight.is_finite() && source != target).then_some(EdgeRow {
+            line,
+            source,
+            target,
+            weight,
+            shift,
+        })
+    }
+
+    /// A record of `len` fields (`field(c)` the `c`th) checked and read as a row.
+    fn row<'a>(
+        &self,
+        line: u64,
+        len: usize,
+        field: impl Fn(usize) -> &'a [u8],
+    ) -> Result<EdgeRow, GraphError> {
+        if len != self.names.len() {
             return Err(self.error(
                 line,
                 format!(
                     "expected {} fields as in the header, found {}",
                     self.names.len(),
-                    r.len()
+                    len
                 ),
             ));
         }
-        let text = |c: usize| String::from_utf8_lossy(trim(&r[c])).into_owned();
+        let text = |c: usize| String::from_utf8_lossy(trim(field(c))).into_owned();
         let id = |c: usize| -> Result<u64, GraphError> {
-            let field = trim(&r[c]);
-            parse_id(field).ok_or_else(|| {
+            parse_id(trim(field(c))).ok_or_else(|| {
                 let s = text(c);
                 let what = if s.starts_with('-') {
                     "negative vertex id"
@@ -275,7 +582,7 @@ impl<R: Read> EdgeReader<R> {
         };
         let [cs, ct, cw] = self.columns;
         let (source, target) = (id(cs)?, id(ct)?);
-        let weight: f64 = fast_float2::parse(trim(&r[cw]))
+        let weight: f64 = fast_float2::parse(trim(field(cw)))
             .ok()
             .ok_or_else(|| self.error(line, format!("unparsable weight `{}`", text(cw))))?;
         if !weight.is_finite() {
@@ -289,7 +596,7 @@ impl<R: Read> EdgeReader<R> {
         }
         let mut shift = [0i32; 3];
         for (d, &c) in self.shift_columns.iter().enumerate() {
-            shift[d] = std::str::from_utf8(trim(&r[c]))
+            shift[d] = std::str::from_utf8(trim(field(c)))
                 .ok()
                 .and_then(|s| s.parse().ok())
                 .ok_or_else(|| {
@@ -303,13 +610,13 @@ impl<R: Read> EdgeReader<R> {
                     )
                 })?;
         }
-        Ok(Some(EdgeRow {
+        Ok(EdgeRow {
             line,
             source,
             target,
             weight,
             shift,
-        }))
+        })
     }
 }
 
@@ -407,5 +714,167 @@ mod tests {
             err.to_string().contains("g, line 2: vertex id 4294967296"),
             "{err}"
         );
+    }
+    /// Rows (up to the first error, whose message ends the list) of `body` under `header`.
+    fn outcome(header: &str, body: &str) -> (Vec<EdgeRow>, Option<String>) {
+        let text = format!("{header}\n{body}");
+        let mut r = match EdgeReader::new(text.as_bytes(), "t.csv") {
+            Ok(r) => r,
+            Err(e) => return (Vec::new(), Some(e.to_string())),
+        };
+        let mut out = Vec::new();
+        loop {
+            match r.next_row() {
+                Ok(Some(row)) => out.push(row),
+                Ok(None) => return (out, None),
+                Err(e) => return (out, Some(e.to_string())),
+            }
+        }
+    }
+
+    /// A random field of the kind named, often well formed, sometimes not.
+    fn field(next: &mut impl FnMut() -> u64, kind: u8) -> String {
+        let digits = |next: &mut dyn FnMut() -> u64, n: u64| -> String {
+            (0..1 + next() % n)
+                .map(|_| char::from(b'0' + (next() % 10) as u8))
+                .collect()
+        };
+        let core = match (kind, next() % 16) {
+            (_, 0) => String::new(),
+            (_, 1) => "x".into(),
+            (0, 2) => format!("+{}", digits(next, 4)),
+            (0, 3) => format!("-{}", digits(next, 4)),
+            (0, 4) => digits(next, 25),
+            (0, 5) => "9223372036854775807".into(),
+            (0, 6) => "9223372036854775808".into(),
+            (0, 7) => "1e3".into(),
+            (0, _) => digits(next, 3),
+            (1, 2) => "inf".into(),
+            (1, 3) => "-nan".into(),
+            (1, 4) => format!("{}e{}", digits(next, 3), (next() % 700) as i64 - 350),
+            (1, 5) => format!("-{}.{}E-{}", digits(next, 2), digits(next, 5), next() % 20),
+            (1, 6) => "1.5e".into(),
+            (1, 7) => format!(".{}", digits(next, 4)),
+            (1, 8) => format!("{}.", digits(next, 2)),
+            (1, _) => format!("{}.{}", digits(next, 2), digits(next, 17)),
+            (2, 2) => format!("+{}", digits(next, 2)),
+            (2, 3) => "2147483648".into(),
+            (2, 4) => "-2147483648".into(),
+            (2, 5) => digits(next, 12),
+            (2, _) => format!("-{}", digits(next, 1)),
+            _ => format!("note {}", next() % 100),
+        };
+        match next() % 12 {
+            0 => format!(" {core}"),
+            1 => format!("{core}\t"),
+            _ => core,
+        }
+    }
+
+    /// The one-pass parse and the `csv` crate (reached by quoting the header) agree on rows,
+    /// lines and errors for random plain inputs; so does an input that switches from one to
+    /// the other on a quoted line midway.
+    #[test]
+    fn plain_lines_read_as_the_csv_crate_reads_them() {
+        let mut next = {
+            let mut state = 0x9e37_79b9_7f4a_7c15u64;
+            move || {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                state
+            }
+        };
+        let headers = [
+            ("source,target,weight", vec![0, 0, 1]),
+            ("weight,target,source,note", vec![1, 0, 0, 3]),
+            ("source,target,weight,shift_x,shift_y", vec![0, 0, 1, 2, 2]),
+            ("note,source,target,weight,weight", vec![3, 0, 0, 1, 1]),
+        ];
+        for case in 0..3000 {
+            let (header, kinds) = &headers[case % headers.len()];
+            let clean = case % 3 == 0; // mostly well-formed rows
+            let mut body = String::new();
+            let lines = 1 + next() % 12;
+            for l in 0..lines {
+                match next() % 20 {
+                    0 => body.push_str(""),
+                    1 => body.push_str("   "),
+                    _ => {
+                        let mut count = kinds.len();
+                        if !clean && next() % 15 == 0 {
+                            count = (count + 1 + (next() % 2) as usize) % (kinds.len() + 2);
+                        }
+                        let fields: Vec<String> = (0..count)
+                            .map(|c| {
+                                let kind = kinds.get(c).copied().unwrap_or(3);
+                                if clean {
+                                    match kind {
+                                        0 => (next() % 1000).to_string(),
+                                        1 => format!("{}", (next() % 100_000) as f64 / 7.0),
+                                        2 => ((next() % 5) as i64 - 2).to_string(),
+                                        _ => "n".into(),
+                                    }
+                                } else {
+                                    field(&mut next, kind)
+                                }
+                            })
+                            .collect();
+                        body.push_str(&fields.join(","));
+                    }
+                }
+                let last = l + 1 == lines;
+                if !last || next() % 2 == 0 {
+                    body.push_str(if next() % 4 == 0 { "\r\n" } else { "\n" });
+                }
+            }
+            let quoted = header.replacen("source", "\"source\"", 1);
+            let (fast, fast_err) = outcome(header, &body);
+            let (slow, slow_err) = outcome(&quoted, &body);
+            assert_eq!(fast_err, slow_err, "errors differ on\n{header}\n{body}");
+            assert_eq!(fast, slow, "rows differ on\n{header}\n{body}");
+            // Switching midway: a quoted copy of a row between the plain ones.
+            let cut = body.find('\n').map_or(body.len(), |i| i + 1);
+            let switched = format!(
+                "{}\"1\",2,3{}\n{}",
+                &body[..cut],
+                ",0".repeat(kinds.len() - 3),
+                &body[cut..]
+            );
+            let (a, a_err) = outcome(header, &switched);
+            let (b, b_err) = outcome(&quoted, &switched);
+            assert_eq!(
+                (a, a_err),
+                (b, b_err),
+                "switch differs on\n{header}\n{switched}"
+            );
+        }
+    }
+
+    #[test]
+    fn long_lines_and_a_bom_split_across_reads() {
+        /// Hands out the input a few bytes at a time.
+        struct Trickle<'a>(&'a [u8], usize);
+        impl Read for Trickle<'_> {
+            fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+                let n = self.1.min(buf.len()).min(self.0.len());
+                buf[..n].copy_from_slice(&self.0[..n]);
+                self.0 = &self.0[n..];
+                Ok(n)
+            }
+        }
+        let note = "y".repeat(3 * BLOCK);
+        let text = format!("\u{feff}source,target,weight,note\n0,1,2.5,{note}\n\n1,2,0.5,z");
+        for step in [1, 2, 7, 4096, BLOCK + 1] {
+            let mut r = EdgeReader::new(Trickle(text.as_bytes(), step), "t").unwrap();
+            let a = r.next_row().unwrap().unwrap();
+            let b = r.next_row().unwrap().unwrap();
+            assert!(r.next_row().unwrap().is_none());
+            assert_eq!(
+                (a.line, a.weight, b.line, b.weight),
+                (2, 2.5, 4, 0.5),
+                "step {step}"
+            );
+        }
     }
 }
