@@ -193,6 +193,11 @@ pub fn read<R: Read>(
 /// Renumbers the raw ids in `edges` as `0..` in ascending order of id; returns the ids,
 /// or `None` when there are more than a graph can index.
 fn renumber(edges: &mut [Edge], max_id: u64) -> Option<Vec<u64>> {
+    // A table costs 4 bytes per id up to the largest: used while that is at most 8 per edge.
+    let table_len = 2 * edges.len() as u64 + 65_536;
+    if max_id < table_len {
+        return renumber_through_table(edges, max_id as usize);
+    }
     let mut ids: Vec<u64> = Vec::new();
     // Index u32::MAX stays free: the table's mark of an id not seen yet.
     let fresh = |ids: &mut Vec<u64>, id: usize| {
@@ -201,29 +206,14 @@ fn renumber(edges: &mut [Edge], max_id: u64) -> Option<Vec<u64>> {
             (ids.len() - 1) as u32
         })
     };
-    // A table costs 4 bytes per id up to the largest: used while that is at most 8 per edge.
-    let table_len = 2 * edges.len() as u64 + 65_536;
-    if max_id < table_len {
-        let mut table = vec![u32::MAX; max_id as usize + 1];
-        for e in edges.iter_mut() {
-            for end in [&mut e.u, &mut e.v] {
-                let slot = &mut table[*end];
-                if *slot == u32::MAX {
-                    *slot = fresh(&mut ids, *end)?;
-                }
-                *end = *slot as usize;
-            }
-        }
-    } else {
-        let mut map: HashMap<u64, u32, BuildHasherDefault<IdHasher>> = HashMap::default();
-        for e in edges.iter_mut() {
-            for end in [&mut e.u, &mut e.v] {
-                let index = match map.entry(*end as u64) {
-                    Entry::Occupied(o) => *o.get(),
-                    Entry::Vacant(v) => *v.insert(fresh(&mut ids, *end)?),
-                };
-                *end = index as usize;
-            }
+    let mut map: HashMap<u64, u32, BuildHasherDefault<IdHasher>> = HashMap::default();
+    for e in edges.iter_mut() {
+        for end in [&mut e.u, &mut e.v] {
+            let index = match map.entry(*end as u64) {
+                Entry::Occupied(o) => *o.get(),
+                Entry::Vacant(v) => *v.insert(fresh(&mut ids, *end)?),
+            };
+            *end = index as usize;
         }
     }
     // Ascending ids: dense 0-based ids keep their numbers, and any two inputs naming the same
@@ -240,6 +230,35 @@ fn renumber(edges: &mut [Edge], max_id: u64) -> Option<Vec<u64>> {
     }
     let mut ids: Vec<u64> = order.iter().map(|&k| ids[k as usize]).collect();
     ids.shrink_to_fit();
+    Some(ids)
+}
+
+/// [`renumber`] for ids up to `max_id` (a few per edge at most): the ids that occur are
+/// marked in a table indexed by id, which read in order numbers them ascending without a
+/// sort. Ids `0..n` all present stay as they are.
+fn renumber_through_table(edges: &mut [Edge], max_id: usize) -> Option<Vec<u64>> {
+    const UNSEEN: u32 = u32::MAX;
+    let mut table = vec![UNSEEN; max_id + 1];
+    for e in edges.iter() {
+        table[e.u] = 0;
+        table[e.v] = 0;
+    }
+    let mut ids = Vec::new();
+    for (id, slot) in table.iter_mut().enumerate() {
+        if *slot != UNSEEN {
+            if ids.len() == MAX_VERTICES {
+                return None;
+            }
+            *slot = ids.len() as u32;
+            ids.push(id as u64);
+        }
+    }
+    if ids.len() != table.len() {
+        for e in edges.iter_mut() {
+            e.u = table[e.u] as usize;
+            e.v = table[e.v] as usize;
+        }
+    }
     Some(ids)
 }
 
@@ -295,7 +314,18 @@ fn find_parallel(edges: &[Edge], n: usize, order: Order) -> Found {
         if group.len() < 2 {
             continue;
         }
-        group.sort_unstable();
+        // Most groups hold a few edges: an insertion sort beats the general sort's setup.
+        if group.len() <= 16 {
+            for i in 1..group.len() {
+                let mut j = i;
+                while j > 0 && group[j - 1] > group[j] {
+                    group.swap(j - 1, j);
+                    j -= 1;
+                }
+            }
+        } else {
+            group.sort_unstable();
+        }
         for same_ends in group.chunk_by(|a, b| a >> 32 == b >> 32) {
             if same_ends.len() < 2 {
                 continue;
