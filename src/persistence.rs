@@ -721,10 +721,8 @@ fn plain(
         sort_pairs(&mut d0, sign);
     }
     // The components that never die, by birth (ties in vertex order).
-    let mut essential: Vec<(u64, ())> = uf
-        .roots()
-        .map(|b| (crate::sort::sortable(b), ()))
-        .collect();
+    let mut essential: Vec<(u64, ())> =
+        uf.roots().map(|b| (crate::sort::sortable(b), ())).collect();
     crate::sort::sort_records(&mut essential);
     d0.extend(
         essential

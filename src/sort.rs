@@ -72,7 +72,7 @@ fn digit_of<P>(a: &[(u64, P)], max_bits: u32) -> Option<(u32, u32)> {
         return None;
     }
     let top = 64 - differ.leading_zeros(); // bits 0..top vary
-    // Aim at a few records per bucket: wider digits cost a larger histogram to clear.
+                                           // Aim at a few records per bucket: wider digits cost a larger histogram to clear.
     let want = (usize::BITS - a.len().leading_zeros()).saturating_sub(2);
     let width = want.clamp(4, max_bits).min(top);
     Some((top - width, width))
@@ -179,7 +179,9 @@ mod tests {
             // Few distinct values: long runs of ties.
             check(n, |_| sortable((next() % 1000) as f64 * 0.37 - 100.0));
             // Uniform weights of mixed exponents, as the benchmarks have.
-            check(n, |_| sortable(-((next() >> 11) as f64 / (1u64 << 53) as f64) * 10.0));
+            check(n, |_| {
+                sortable(-((next() >> 11) as f64 / (1u64 << 53) as f64) * 10.0)
+            });
             // Full 64-bit keys, and keys differing only in their low bits.
             check(n, |_| next());
             check(n, |_| (7 << 60) | (next() & 0xff));
@@ -187,7 +189,13 @@ mod tests {
             check(n, |_| 42);
             check(n, |i| i as u64);
             check(n, |i| u64::MAX - i as u64);
-            check(n, |i| if i % 2 == 0 { next() >> 40 } else { u64::MAX - (next() >> 40) });
+            check(n, |i| {
+                if i % 2 == 0 {
+                    next() >> 40
+                } else {
+                    u64::MAX - (next() >> 40)
+                }
+            });
         }
     }
 

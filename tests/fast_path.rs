@@ -46,7 +46,11 @@ fn options(sub: bool, limit: u8, keep_zero: bool) -> Options {
         k => Some(k as f64 * 0.5 - 1.0),
     };
     Options {
-        order: if sub { Order::Sublevel } else { Order::Superlevel },
+        order: if sub {
+            Order::Sublevel
+        } else {
+            Order::Superlevel
+        },
         floor: if sub {
             0.0
         } else {
