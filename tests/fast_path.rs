@@ -8,8 +8,11 @@ use graph_persistence::{persistence, Edge, Options, Order, Persistence, Weighted
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 
-/// Every point as bits, in order, per dimension; and the counts around them.
-fn bits(p: &Persistence) -> (Vec<Vec<(u64, Option<u64>)>>, u64, [usize; 4]) {
+/// A diagram's points as bits, in order.
+type Points = Vec<(u64, Option<u64>)>;
+
+/// Every point as bits, in order, per dimension; the end; and the counts around them.
+fn bits(p: &Persistence) -> (Vec<Points>, u64, [usize; 4]) {
     let diagrams = p
         .diagrams
         .iter()
