@@ -1,5 +1,6 @@
 //! Prints the README's speed table: persistence time against the time to sort the edge
-//! weights alone, both measured in this one run (median of repeated runs).
+//! weights alone, both measured in this one run, alternately (medians of repeated runs; the
+//! ratio is the median of the per-repeat ratios).
 //!
 //! `cargo bench --bench bench_table`
 
@@ -10,15 +11,32 @@ use std::hint::black_box;
 use std::time::Instant;
 
 fn median_seconds(reps: usize, mut f: impl FnMut()) -> f64 {
-    let mut t: Vec<f64> = (0..reps)
-        .map(|_| {
-            let start = Instant::now();
-            f();
-            start.elapsed().as_secs_f64()
-        })
-        .collect();
+    let mut t: Vec<f64> = (0..reps).map(|_| seconds(&mut f)).collect();
+    median(&mut t)
+}
+
+fn seconds(f: &mut impl FnMut()) -> f64 {
+    let start = Instant::now();
+    f();
+    start.elapsed().as_secs_f64()
+}
+
+fn median(t: &mut [f64]) -> f64 {
     t.sort_by(f64::total_cmp);
-    t[reps / 2]
+    t[t.len() / 2]
+}
+
+/// Medians of `a` and `b` and of their ratio, run alternately `reps` times: on a shared
+/// machine the load then weighs on both alike.
+fn alternated(reps: usize, mut a: impl FnMut(), mut b: impl FnMut()) -> (f64, f64, f64) {
+    let (mut ta, mut tb, mut ratio) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..reps {
+        let (x, y) = (seconds(&mut a), seconds(&mut b));
+        ta.push(x);
+        tb.push(y);
+        ratio.push(x / y);
+    }
+    (median(&mut ta), median(&mut tb), median(&mut ratio))
 }
 
 fn main() {
@@ -31,18 +49,20 @@ fn main() {
     println!("|---|---:|---:|---:|---:|---:|");
     let row = |name: &str, g: &graph_persistence::WeightedGraph, opts: &Options, reps: usize| {
         let m = g.edges().len();
-        let tp = median_seconds(reps, || {
-            black_box(persistence(black_box(g), opts).unwrap());
-        });
-        let ts = median_seconds(reps, || {
-            black_box(workloads::sort_weights(black_box(g)));
-        });
+        let (tp, ts, ratio) = alternated(
+            reps,
+            || {
+                black_box(persistence(black_box(g), opts).unwrap());
+            },
+            || {
+                black_box(workloads::sort_weights(black_box(g)));
+            },
+        );
         println!(
-            "| {name} | {m} | {:.2} ms | {:.1} | {:.2} ms | {:.2} |",
+            "| {name} | {m} | {:.2} ms | {:.1} | {:.2} ms | {ratio:.2} |",
             tp * 1e3,
             tp * 1e9 / m as f64,
             ts * 1e3,
-            tp / ts
         );
     };
     for &m in &[10_000usize, 100_000, 1_000_000] {
@@ -51,7 +71,7 @@ fn main() {
             "random, n = m/2",
             &g,
             &open,
-            if m >= 1_000_000 { 7 } else { 21 },
+            if m >= 1_000_000 { 15 } else { 21 },
         );
     }
     let torus = workloads::triangulated_torus(316, 2);
