@@ -361,22 +361,19 @@ fn compute<'g>(
     }
 
     // Select and sort the edges of the complex.
-    let mut cut_edges = 0;
-    let mut excluded_edges = 0;
-    let mut sorted: Vec<(u64, u32)> = Vec::with_capacity(edges.len());
-    for (k, e) in edges.iter().enumerate() {
-        if !periodic && e.is_shifted() {
-            cut_edges += 1;
-            continue;
-        }
-        let key = sign * e.weight;
-        if key > limit_key {
-            excluded_edges += 1;
-            continue;
-        }
-        sorted.push((crate::sort::sortable(key), k as u32));
-    }
-    crate::sort::sort_records(&mut sorted);
+    let cut_edges = if periodic {
+        0
+    } else {
+        edges.iter().filter(|e| e.is_shifted()).count()
+    };
+    let sorted = crate::sort::sorted_records(|| {
+        edges.iter().enumerate().filter_map(move |(k, e)| {
+            let key = sign * e.weight;
+            ((periodic || !e.is_shifted()) && key <= limit_key)
+                .then(|| (crate::sort::sortable(key), k as u32))
+        })
+    });
+    let excluded_edges = edges.len() - cut_edges - sorted.len();
     // The sort records hold the keys themselves: no trip back to the edges for them.
     let key_of = |rank: usize| crate::sort::unsortable(sorted[rank].0);
 
@@ -658,23 +655,20 @@ fn plain(
     let sign = order.sign();
     let n = graph.vertex_count();
     let edges = graph.edges();
-    let mut cut_edges = 0;
-    let mut excluded_edges = 0;
-    let mut sorted: Vec<(u64, [u32; 2])> = Vec::with_capacity(edges.len());
-    for e in edges {
-        if e.is_shifted() {
-            cut_edges += 1;
-            continue;
-        }
-        let key = sign * e.weight;
-        if key > limit_key {
-            excluded_edges += 1;
-            continue;
-        }
-        // Endpoints are below the vertex count, itself at most `PlainUnionFind::MAX_LEN`.
-        sorted.push((crate::sort::sortable(key), [e.u as u32, e.v as u32]));
-    }
-    crate::sort::sort_records(&mut sorted);
+    let cut_edges = if graph.shift_dim() == 0 {
+        0
+    } else {
+        edges.iter().filter(|e| e.is_shifted()).count()
+    };
+    // Endpoints are below the vertex count, itself at most `PlainUnionFind::MAX_LEN`.
+    let sorted = crate::sort::sorted_records(|| {
+        edges.iter().filter_map(move |e| {
+            let key = sign * e.weight;
+            (!e.is_shifted() && key <= limit_key)
+                .then(|| (crate::sort::sortable(key), [e.u as u32, e.v as u32]))
+        })
+    });
+    let excluded_edges = edges.len() - cut_edges - sorted.len();
 
     let mut uf = PlainUnionFind::try_new(n).ok_or(PersistenceError::TooLarge {
         vertices: n,

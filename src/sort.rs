@@ -1,13 +1,14 @@
 //! The one sort of the filtration: edges by key, ties by input index.
 //!
 //! Records `(key, payload)` arrive in input order and are sorted by the 64-bit
-//! order-preserving image of the key with a stable most-significant-digit radix sort: each
-//! level takes its digit from the highest bits that still vary within its bucket (so keys
-//! sharing a sign and exponent cost no pass for those bits), scatters out of place, and hands
-//! the buckets to the next level, which runs in cache once a bucket is small. Buckets of a few
-//! records end in an insertion sort, and a bucket whose keys are all equal is left as it is.
-//! Every step is stable, so equal keys keep their input order: the tie-break by input index
-//! costs nothing and the payload need not hold the index.
+//! order-preserving image of the key with a stable most-significant-digit radix sort. The
+//! first level buckets by the top 16 bits (sign, exponent and the leading mantissa bits of a
+//! weight): [`sorted_records`] counts the records once and then writes each straight into its
+//! bucket. Below it, each level takes its digit from the highest bits that still vary within
+//! its bucket, scatters out of place and recurses; once a bucket is small it runs in cache,
+//! buckets of a few records end in an insertion sort, and a bucket of equal keys is left as
+//! it is. Every step is stable, so equal keys keep their input order: the tie-break by input
+//! index costs nothing and the payload need not hold the index.
 
 /// Order-preserving map of an f64 onto u64 (total order, −0 < +0).
 #[inline]
@@ -48,6 +49,56 @@ pub(crate) fn sort_records<P: Copy + Default>(items: &mut [(u64, P)]) {
     // Zeros: the allocator hands out fresh pages without writing them.
     let mut buffer: Vec<(u64, P)> = vec![(0, P::default()); n];
     sort_in_place(items, &mut buffer, TOP_BITS);
+}
+
+/// The records that `records()` yields, sorted by key (equal keys in the order yielded).
+/// `records` is called twice and must yield the same records both times: the first pass
+/// counts them by their top 16 key bits, the second writes each straight into its bucket of
+/// the first level, so the records are written once before the buckets are sorted in cache
+/// with one bucket-sized scratch buffer.
+pub(crate) fn sorted_records<P, I>(records: impl Fn() -> I) -> Vec<(u64, P)>
+where
+    P: Copy + Default,
+    I: Iterator<Item = (u64, P)>,
+{
+    const SHIFT: u32 = 64 - TOP_BITS;
+    let mut start = vec![0u32; (1 << TOP_BITS) + 1];
+    let mut n = 0usize;
+    for (k, _) in records() {
+        start[(k >> SHIFT) as usize + 1] += 1;
+        n += 1;
+    }
+    assert!(
+        n <= u32::MAX as usize,
+        "the filtration indexes records with u32"
+    );
+    let mut largest = 0;
+    for b in 0..1 << TOP_BITS {
+        largest = largest.max(start[b + 1]);
+        start[b + 1] += start[b];
+    }
+    // Zeros: the allocator hands out fresh pages without writing them.
+    let mut out: Vec<(u64, P)> = vec![(0, P::default()); n];
+    let mut fill = start.clone();
+    for (k, p) in records().take(n) {
+        let d = (k >> SHIFT) as usize;
+        out[fill[d] as usize] = (k, p);
+        fill[d] += 1;
+    }
+    debug_assert_eq!(
+        fill[..1 << TOP_BITS],
+        start[1..],
+        "records() yielded the same twice"
+    );
+    drop(fill);
+    let mut scratch: Vec<(u64, P)> = vec![(0, P::default()); largest as usize];
+    for w in start.windows(2) {
+        let (lo, hi) = (w[0] as usize, w[1] as usize);
+        if hi - lo > 1 {
+            sort_in_place(&mut out[lo..hi], &mut scratch[..hi - lo], BITS);
+        }
+    }
+    out
 }
 
 /// Stable insertion sort by key alone.
@@ -167,9 +218,11 @@ mod tests {
         let items: Vec<(u64, u32)> = (0..n).map(|i| (key(i), i as u32)).collect();
         let mut a = items.clone();
         sort_records(&mut a);
+        let c = sorted_records(|| items.iter().copied());
         let mut b = items;
         b.sort_by_key(|&(k, _)| k);
         assert_eq!(a, b, "n = {n}");
+        assert_eq!(c, b, "n = {n}, sorted_records");
     }
 
     #[test]
