@@ -672,11 +672,13 @@ fn plain(
 
     let mut uf = PlainUnionFind::try_new(n).ok_or(PersistenceError::TooLarge {
         vertices: n,
-        bytes: n.saturating_mul(12),
+        bytes: n.saturating_mul(16),
     })?;
     let keep_zero = options.keep_zero;
-    let mut d0: Vec<PersistencePair> = Vec::with_capacity(n.min(sorted.len() + 1));
-    let mut d1: Vec<PersistencePair> = Vec::with_capacity(sorted.len().saturating_sub(n));
+    // The pass over the edges is bound by the latency of its lookups: it notes the points in
+    // a few bytes each, and the diagrams are written after it in streaming passes.
+    let mut deaths: Vec<(f64, f64)> = Vec::new();
+    let mut loop_ranks: Vec<u32> = Vec::with_capacity(sorted.len().saturating_sub(n));
     // Deaths arrive in filtration order; births need sorting only within equal deaths.
     let mut d0_sorted = true;
     let mut last = (f64::NEG_INFINITY, f64::NEG_INFINITY);
@@ -695,8 +697,7 @@ fn plain(
         let ru = uf.enter_and_find(u, key);
         let rv = uf.enter_and_find(v, key);
         if ru == rv {
-            // Every loop is essential here, born in filtration order: d1's final order.
-            d1.push(PersistencePair::new(sign * key, None));
+            loop_ranks.push(rank as u32);
             continue;
         }
         let (bu, bv) = (uf.birth(ru), uf.birth(rv));
@@ -707,22 +708,35 @@ fn plain(
                 d0_sorted = false;
             }
             last = (key, young);
-            d0.push(PersistencePair::new(sign * young, Some(sign * key)));
+            deaths.push((young, key));
         }
         uf.union_roots(ru, rv);
-    }
-    if !d0_sorted {
-        sort_pairs(&mut d0, sign);
     }
     // The components that never die, by birth (ties in vertex order).
     let mut essential: Vec<(u64, ())> =
         uf.roots().map(|b| (crate::sort::sortable(b), ())).collect();
     crate::sort::sort_records(&mut essential);
+    let mut d0: Vec<PersistencePair> = Vec::with_capacity(deaths.len() + essential.len());
+    d0.extend(
+        deaths
+            .iter()
+            .map(|&(b, d)| PersistencePair::new(sign * b, Some(sign * d))),
+    );
+    drop(deaths);
+    if !d0_sorted {
+        sort_pairs(&mut d0, sign);
+    }
     d0.extend(
         essential
             .iter()
             .map(|&(b, ())| PersistencePair::new(sign * crate::sort::unsortable(b), None)),
     );
+    // Every loop is essential here, born in filtration order: d1's final order.
+    let d1: Vec<PersistencePair> = loop_ranks
+        .iter()
+        .map(|&r| PersistencePair::new(sign * crate::sort::unsortable(sorted[r as usize].0), None))
+        .collect();
+    drop(loop_ranks);
     debug_assert!(d0.is_sorted_by(|a, b| pair_order(a, b, sign).is_le()));
     debug_assert!(d1.is_sorted_by(|a, b| pair_order(a, b, sign).is_le()));
 

@@ -114,6 +114,18 @@ fn insertion_sort<P: Copy>(a: &mut [(u64, P)]) {
     }
 }
 
+/// Stable insertion sort by key of `src` into `dst`.
+fn insertion_sort_into<P: Copy>(src: &[(u64, P)], dst: &mut [(u64, P)]) {
+    for (i, &x) in src.iter().enumerate() {
+        let mut j = i;
+        while j > 0 && dst[j - 1].0 > x.0 {
+            dst[j] = dst[j - 1];
+            j -= 1;
+        }
+        dst[j] = x;
+    }
+}
+
 /// The digit of a bucket: `(shift, width)` of the highest `max_bits` bits in which its keys
 /// differ, or `None` when they are all equal.
 fn digit_of<P>(a: &[(u64, P)], max_bits: u32) -> Option<(u32, u32)> {
@@ -174,8 +186,7 @@ fn sort_in_place<P: Copy>(a: &mut [(u64, P)], tmp: &mut [(u64, P)], max_bits: u3
 /// Sorts the records of `src` into `dst` (as long); `src` is left in any order.
 fn sort_into<P: Copy>(src: &mut [(u64, P)], dst: &mut [(u64, P)]) {
     if src.len() <= SMALL {
-        dst.copy_from_slice(src);
-        insertion_sort(dst);
+        insertion_sort_into(src, dst);
         return;
     }
     let Some((shift, width)) = digit_of(src, BITS) else {
