@@ -643,9 +643,10 @@ fn compute<'g>(
 /// The filtration in its commonest form: open boundary, no triangles, no cycles, no explicit
 /// vertex values. The same elder rule as [`compute`] on a leaner path: the sort carries each
 /// edge's endpoints instead of its index (its stability keeps the tie-break by index), so the
-/// pass over the sorted edges reads them in order instead of at random; the union-find holds
-/// 4 bytes per vertex; and the points are written straight into the diagrams, loops in their
-/// final order, components sorted only where ties in their deaths ask for it.
+/// pass over the sorted edges reads them in order instead of at random; the union-find keeps
+/// a vertex's parent (or rank) and birth in one 16-byte node; and the points come out of that
+/// pass in their final order (loops always, components unless equal deaths arrive with
+/// births out of order), written into the diagrams after it.
 fn plain(
     graph: &WeightedGraph,
     options: &Options,
