@@ -126,8 +126,10 @@ impl<R: Read> Lines<R> {
         }
     }
 
-    /// The next line as a range of `buf` (without its `\n`) and its number.
-    fn next_line(&mut self) -> std::io::Result<Option<(u64, usize, usize)>> {
+    /// The next line: its number, where it starts in `buf` and where its text ends (before
+    /// the `\n`, and before a `\r` just ahead of it), and whether it is plain: no quote and
+    /// no carriage return but that one (which the CSV standard would take as a line end).
+    fn next_line(&mut self) -> std::io::Result<Option<(u64, usize, usize, bool)>> {
         if !self.started {
             while self.end < 3 && !self.eof {
                 self.fill()?;
@@ -137,28 +139,52 @@ impl<R: Read> Lines<R> {
                 self.pos = 3;
             }
         }
+        // One search finds the line's end and anything that is not plain in it.
         let mut searched = self.pos;
+        let mut plain = true;
         loop {
-            if let Some(i) = memchr::memchr(b'\n', &self.buf[searched..self.end]) {
-                let (start, stop) = (self.pos, searched + i);
-                self.pos = stop + 1;
-                let line = self.line;
-                self.line += 1;
-                return Ok(Some((line, start, stop)));
-            }
-            if self.eof {
-                if self.pos == self.end {
+            let found = memchr::memchr3(b'\n', b'"', b'\r', &self.buf[searched..self.end]);
+            let stop = match found.map(|i| searched + i) {
+                Some(at) if self.buf[at] == b'\n' => Some(at),
+                Some(at) if self.buf[at] == b'"' => {
+                    plain = false;
+                    searched = at + 1;
+                    continue;
+                }
+                Some(at) if at + 1 < self.end => {
+                    plain &= self.buf[at + 1] == b'\n';
+                    searched = at + 1;
+                    continue;
+                }
+                // A carriage return last in the buffer: its next byte decides.
+                Some(at) => {
+                    searched = at;
+                    None
+                }
+                None => {
+                    searched = self.end;
+                    None
+                }
+            };
+            if stop.is_some() || self.eof {
+                let start = self.pos;
+                if stop.is_none() && start == self.end {
                     return Ok(None);
                 }
-                let (start, stop) = (self.pos, self.end);
-                self.pos = self.end;
+                let end = stop.unwrap_or(self.end);
+                self.pos = stop.map_or(end, |at| at + 1);
+                let text_end = if end > start && self.buf[end - 1] == b'\r' {
+                    end - 1
+                } else {
+                    end
+                };
                 let line = self.line;
                 self.line += 1;
-                return Ok(Some((line, start, stop)));
+                return Ok(Some((line, start, text_end, plain)));
             }
-            let unsearched = self.end - self.pos;
+            let done = searched - self.pos;
             self.fill()?;
-            searched = self.pos + unsearched;
+            searched = self.pos + done;
         }
     }
 }
@@ -226,13 +252,6 @@ fn parse_id(s: &[u8]) -> Option<u64> {
         x = x * 10 + d as u64; // 19 digits cannot overflow u64
     }
     (x <= MAX_ID).then_some(x)
-}
-
-/// The line without its `\r\n` ending's `\r`, when nothing in it needs the CSV parser: no
-/// quote and no other carriage return (which the CSV standard takes as a line end).
-fn plain(line: &[u8]) -> Option<&[u8]> {
-    let line = line.strip_suffix(b"\r").unwrap_or(line);
-    memchr::memchr2(b'"', b'\r', line).is_none().then_some(line)
 }
 
 /// The plain line's fields.
@@ -360,20 +379,19 @@ impl<R: Read> EdgeReader<R> {
                 .collect()
         };
         while let Input::Lines(_) = self.input {
-            let Some((line, start, stop)) = self.next_line()? else {
+            let Some((line, start, stop, plain)) = self.next_line()? else {
                 return Ok(None);
             };
             let Input::Lines(lines) = &self.input else {
                 unreachable!("next_line keeps the line reader");
             };
-            match plain(&lines.buf[start..stop]) {
-                Some(text) => {
-                    let fields = split(text);
-                    if !blank(fields.len(), || fields[0]) {
-                        return Ok(Some((line, names(&mut fields.into_iter()))));
-                    }
-                }
-                None => self.switch_to_csv(line, start),
+            if !plain {
+                self.switch_to_csv(line, start);
+                break;
+            }
+            let fields = split(&lines.buf[start..stop]);
+            if !blank(fields.len(), || fields[0]) {
+                return Ok(Some((line, names(&mut fields.into_iter()))));
             }
         }
         let Some(line) = self.next_record()? else {
@@ -386,7 +404,7 @@ impl<R: Read> EdgeReader<R> {
     }
 
     /// The next line of the line reader, with its read errors named.
-    fn next_line(&mut self) -> Result<Option<(u64, usize, usize)>, GraphError> {
+    fn next_line(&mut self) -> Result<Option<(u64, usize, usize, bool)>, GraphError> {
         let Input::Lines(lines) = &mut self.input else {
             unreachable!("called on the line reader only");
         };
@@ -473,16 +491,17 @@ impl<R: Read> EdgeReader<R> {
     /// The next data row, or `None` at the end of the input.
     pub fn next_row(&mut self) -> Result<Option<EdgeRow>, GraphError> {
         while let Input::Lines(_) = self.input {
-            let Some((line, start, stop)) = self.next_line()? else {
+            let Some((line, start, stop, plain)) = self.next_line()? else {
                 return Ok(None);
             };
+            if !plain {
+                self.switch_to_csv(line, start);
+                break;
+            }
             let Input::Lines(lines) = &self.input else {
                 unreachable!("next_line keeps the line reader");
             };
-            let Some(text) = plain(&lines.buf[start..stop]) else {
-                self.switch_to_csv(line, start);
-                break;
-            };
+            let text = &lines.buf[start..stop];
             if let Some(row) = self.quick_row(line, text) {
                 return Ok(Some(row));
             }
@@ -864,17 +883,22 @@ mod tests {
             }
         }
         let note = "y".repeat(3 * BLOCK);
-        let text = format!("\u{feff}source,target,weight,note\n0,1,2.5,{note}\n\n1,2,0.5,z");
-        for step in [1, 2, 7, 4096, BLOCK + 1] {
-            let mut r = EdgeReader::new(Trickle(text.as_bytes(), step), "t").unwrap();
-            let a = r.next_row().unwrap().unwrap();
-            let b = r.next_row().unwrap().unwrap();
-            assert!(r.next_row().unwrap().is_none());
-            assert_eq!(
-                (a.line, a.weight, b.line, b.weight),
-                (2, 2.5, 4, 0.5),
-                "step {step}"
+        for end in ["\n", "\r\n"] {
+            let text = format!(
+                "\u{feff}source,target,weight,note{end}0,1,2.5,{note}{end}{end}1,2,0.5,z\r"
             );
+            for step in [1, 2, 7, 4096, BLOCK + 1] {
+                let mut r = EdgeReader::new(Trickle(text.as_bytes(), step), "t").unwrap();
+                let a = r.next_row().unwrap().unwrap();
+                let b = r.next_row().unwrap().unwrap();
+                assert!(r.next_row().unwrap().is_none());
+                let got = (a.line, a.weight, b.line, b.weight);
+                assert_eq!(got, (2, 2.5, 4, 0.5), "step {step}, {end:?}");
+                assert!(
+                    matches!(r.input, Input::Lines(_)),
+                    "plain lines all the way"
+                );
+            }
         }
     }
 }
