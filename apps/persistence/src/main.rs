@@ -249,8 +249,11 @@ fn run(cli: Cli) -> Result<i32> {
                     p.excluded_edges
                 );
             }
-            for d in 0..p.diagrams.len() {
-                if !p.total_persistence(d).is_finite() {
+            let total_persistence: Vec<f64> = (0..p.diagrams.len())
+                .map(|d| p.total_persistence(d))
+                .collect();
+            for (d, tau) in total_persistence.iter().enumerate() {
+                if !tau.is_finite() {
                     eprintln!(
                         "persistence: {name}: the total persistence of dimension {d} exceeds the largest f64; written as \"infinity\""
                     );
@@ -280,6 +283,7 @@ fn run(cli: Cli) -> Result<i32> {
                 cycles: reps.as_ref(),
                 rows: input.rows.as_deref(),
                 grid,
+                total_persistence: &total_persistence,
             };
             write_to(output.as_deref(), |out| {
                 output::write_json(out, &report, pretty)

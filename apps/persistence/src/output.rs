@@ -25,6 +25,8 @@ pub struct Report<'a> {
     /// Data row of each edge index, when rows were left out.
     pub rows: Option<&'a [u32]>,
     pub grid: Option<BettiGrid>,
+    /// Total persistence of each diagram (computed once, for the warnings and the output).
+    pub total_persistence: &'a [f64],
 }
 
 /// The β curves sampled at `k` evenly spaced thresholds from `start` to the filtration's end.
@@ -89,7 +91,9 @@ impl Serialize for Report<'_> {
             report: self,
         });
         m.serialize_entry("diagrams", &diagrams)?;
-        let tau = Lazy(p.diagrams.len(), |d| Number(p.total_persistence(d)));
+        let tau = Lazy(self.total_persistence.len(), |d| {
+            Number(self.total_persistence[d])
+        });
         m.serialize_entry("total_persistence", &tau)?;
         if let Some(span) = &p.spanning {
             m.serialize_entry("spanning", span)?;
