@@ -55,13 +55,22 @@ pub(crate) fn sort_records<P: Copy + Default>(items: &mut [(u64, P)]) {
 /// `records` is called twice and must yield the same records both times: the first pass
 /// counts them by their top 16 key bits, the second writes each straight into its bucket of
 /// the first level, so the records are written once before the buckets are sorted in cache
-/// with one bucket-sized scratch buffer.
+/// with one bucket-sized scratch buffer. Fewer than 2¹⁶ records are collected and sorted
+/// by [`sort_records`] instead.
 pub(crate) fn sorted_records<P, I>(records: impl Fn() -> I) -> Vec<(u64, P)>
 where
     P: Copy + Default,
     I: Iterator<Item = (u64, P)>,
 {
     const SHIFT: u32 = 64 - TOP_BITS;
+    // Below this many records the first level's tables would cost more than they save.
+    const FEW: usize = 1 << 16;
+    let mut few: Vec<(u64, P)> = records().take(FEW).collect();
+    if few.len() < FEW {
+        sort_records(&mut few);
+        return few;
+    }
+    drop(few);
     let mut start = vec![0u32; (1 << TOP_BITS) + 1];
     let mut n = 0usize;
     for (k, _) in records() {
