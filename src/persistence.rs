@@ -673,8 +673,13 @@ fn plain(
 
     let mut uf = PlainUnionFind::try_new(n).ok_or(PersistenceError::TooLarge {
         vertices: n,
-        bytes: n.saturating_mul(16),
+        bytes: n.saturating_mul(8),
     })?;
+    let key_of = |rank: u32| crate::sort::unsortable(sorted[rank as usize].0);
+    // The keys −0 and +0, side by side in the sorted order, are the only equal keys whose
+    // bits differ: where both births are among them the rule is applied to the keys.
+    let zeros = sorted.partition_point(|&(b, _)| b < crate::sort::sortable(-0.0))
+        ..sorted.partition_point(|&(b, _)| b <= crate::sort::sortable(0.0));
     let keep_zero = options.keep_zero;
     // The pass over the edges is bound by the latency of its lookups: it notes the points in
     // a few bytes each, and the diagrams are written after it in streaming passes.
@@ -695,15 +700,35 @@ fn plain(
             uf.prefetch_parent(b);
         }
         let key = crate::sort::unsortable(bits);
-        let ru = uf.enter_and_find(u, key);
-        let rv = uf.enter_and_find(v, key);
+        let rank = rank as u32;
+        let ru = uf.enter_and_find(u, rank);
+        let rv = uf.enter_and_find(v, rank);
         if ru == rv {
-            loop_ranks.push(rank as u32);
+            loop_ranks.push(rank);
             continue;
         }
         let (bu, bv) = (uf.birth(ru), uf.birth(rv));
-        // The elder rule: the component born later dies; ties go to the larger root.
-        let young = if (bu, ru) > (bv, rv) { bu } else { bv };
+        // The elder rule: the component born later dies, the new root keeps the older birth.
+        // Births are ranks, in the order of their keys: a later rank is a key as large, and
+        // where the keys are equal they are the same bits, unless both are zeros.
+        let (young, older) = if zeros.contains(&(bu as usize)) && zeros.contains(&(bv as usize)) {
+            // As on the general path: ties go to the larger root; the older is `min`.
+            let (ku, kv) = (key_of(bu), key_of(bv));
+            let young = if (ku, ru) > (kv, rv) { ku } else { kv };
+            let older = ku.min(kv);
+            (
+                young,
+                if older.to_bits() == ku.to_bits() {
+                    bu
+                } else {
+                    bv
+                },
+            )
+        } else {
+            let later = bu.max(bv);
+            let young = if later == rank { key } else { key_of(later) };
+            (young, bu.min(bv))
+        };
         if keep_zero || young != key {
             if key == last.0 && young.total_cmp(&last.1).is_lt() {
                 d0_sorted = false;
@@ -711,11 +736,10 @@ fn plain(
             last = (key, young);
             deaths.push((young, key));
         }
-        uf.union_roots(ru, rv);
+        uf.union_roots(ru, rv, older);
     }
     // The components that never die, by birth (ties in vertex order).
-    let mut essential: Vec<(u64, ())> =
-        uf.roots().map(|b| (crate::sort::sortable(b), ())).collect();
+    let mut essential: Vec<(u64, ())> = uf.roots().map(|b| (sorted[b as usize].0, ())).collect();
     crate::sort::sort_records(&mut essential);
     let mut d0: Vec<PersistencePair> = Vec::with_capacity(deaths.len() + essential.len());
     d0.extend(
@@ -749,6 +773,7 @@ fn plain(
             let last_edge = sorted.last().map(|&(b, _)| crate::sort::unsortable(b));
             let last_vertex = uf
                 .entered_births()
+                .map(key_of)
                 .fold(None, |m: Option<f64>, k| Some(m.map_or(k, |m| m.max(k))));
             let last = match (last_edge, last_vertex) {
                 (Some(a), Some(b)) => Some(a.max(b)),

@@ -151,11 +151,12 @@ impl UnionFind {
 }
 
 /// The union-find of a filtration without lattice offsets, packed for speed: a vertex's
-/// 16 bytes hold its parent (or, at a root, its rank; or the mark of a vertex not yet
-/// entered) and its birth key (the component's oldest at a root), so a `find` step and the
-/// birth lookup of a merge read one cache line each. It makes the same choices as
-/// [`UnionFind`] (union by rank, ties to the first root, path halving), so it builds the same
-/// trees.
+/// 8 bytes hold its parent (or, at a root, its rank; or the mark of a vertex not yet
+/// entered) and its birth as the position in the sorted edges of the edge it entered with
+/// (at a root: the component's oldest), so a `find` step and the birth lookup of a merge read
+/// one node each and the table is half the size a birth key would make it. It makes the same
+/// choices as [`UnionFind`] (union by rank, ties to the first root, path halving), so it
+/// builds the same trees.
 pub(crate) struct PlainUnionFind {
     nodes: Vec<PlainNode>,
 }
@@ -164,7 +165,8 @@ pub(crate) struct PlainUnionFind {
 struct PlainNode {
     /// Parent index (below [`PlainUnionFind::MAX_LEN`]), or a root's code.
     parent: u32,
-    birth: f64,
+    /// Rank of the birth edge in the filtration.
+    birth: u32,
 }
 
 /// Marks a vertex that has not entered the filtration.
@@ -188,7 +190,7 @@ impl PlainUnionFind {
             n,
             PlainNode {
                 parent: ABSENT,
-                birth: 0.0,
+                birth: 0,
             },
         );
         Some(PlainUnionFind { nodes })
@@ -213,10 +215,10 @@ impl PlainUnionFind {
         }
     }
 
-    /// The root of `x`, halving the path; a vertex not yet entered enters at `key` as a
-    /// component of its own.
+    /// The root of `x`, halving the path; a vertex not yet entered enters with the edge of
+    /// rank `rank`, as a component of its own.
     #[inline]
-    pub(crate) fn enter_and_find(&mut self, x: u32, key: f64) -> u32 {
+    pub(crate) fn enter_and_find(&mut self, x: u32, rank: u32) -> u32 {
         let nodes = &mut self.nodes[..];
         let mut r = x;
         loop {
@@ -225,7 +227,7 @@ impl PlainUnionFind {
                 if p == ABSENT {
                     nodes[r as usize] = PlainNode {
                         parent: RANK0,
-                        birth: key,
+                        birth: rank,
                     };
                 }
                 return r;
@@ -239,41 +241,37 @@ impl PlainUnionFind {
         }
     }
 
-    /// Birth key of root `x`: its component's oldest.
+    /// Birth (edge rank) of root `x`: its component's oldest.
     #[inline]
-    pub(crate) fn birth(&self, x: u32) -> f64 {
+    pub(crate) fn birth(&self, x: u32) -> u32 {
         self.nodes[x as usize].birth
     }
 
-    /// Joins the distinct roots `a` and `b` (union by rank, ties to `a`); the new root keeps
-    /// the older birth.
+    /// Joins the distinct roots `a` and `b` (union by rank, ties to `a`); the new root is
+    /// born at `birth` (the elder of the two).
     #[inline]
-    pub(crate) fn union_roots(&mut self, a: u32, b: u32) {
-        let (na, nb) = (self.nodes[a as usize], self.nodes[b as usize]);
+    pub(crate) fn union_roots(&mut self, a: u32, b: u32, birth: u32) {
+        let (ca, cb) = (self.nodes[a as usize].parent, self.nodes[b as usize].parent);
         // A smaller code is a higher rank.
-        let (root, child) = if na.parent <= nb.parent {
-            (a, b)
-        } else {
-            (b, a)
-        };
+        let (root, child) = if ca <= cb { (a, b) } else { (b, a) };
         self.nodes[child as usize].parent = root;
         let r = &mut self.nodes[root as usize];
-        if na.parent == nb.parent {
+        if ca == cb {
             r.parent -= 1;
         }
-        r.birth = na.birth.min(nb.birth);
+        r.birth = birth;
     }
 
-    /// The roots in vertex order with their births: the components that never die.
-    pub(crate) fn roots(&self) -> impl Iterator<Item = f64> + '_ {
+    /// The roots' births in vertex order: the components that never die.
+    pub(crate) fn roots(&self) -> impl Iterator<Item = u32> + '_ {
         self.nodes
             .iter()
             .filter(|n| (CODES..ABSENT).contains(&n.parent))
             .map(|n| n.birth)
     }
 
-    /// Birth keys of the entered vertices (roots: their component's oldest).
-    pub(crate) fn entered_births(&self) -> impl Iterator<Item = f64> + '_ {
+    /// Births of the entered vertices (roots: their component's oldest).
+    pub(crate) fn entered_births(&self) -> impl Iterator<Item = u32> + '_ {
         self.nodes
             .iter()
             .filter(|n| n.parent != ABSENT)
