@@ -13,7 +13,8 @@ What is timed (wall clock from the start of the process to its exit, and its CPU
   `insert_batch` (the superlevel filtration as GUDHI's sublevel one of -weight: every vertex
   enters with its strongest edge, as `insert_batch` lowers a face to its cofaces' minimum),
   computes persistence over Z/2 with the top dimension (the loops, as ours) and writes the
-  diagrams with `json.dump`. It reports its own phases on stderr, shown as medians.
+  diagrams in the same JSON shape (`json.dumps` of the intervals as `{"birth", "death"}`
+  objects). It reports its own phases on stderr, shown as medians.
 
 After the timed rounds the two outputs are compared: the same points in dimensions 0 and 1
 (as multisets of exact (birth, death) values; GUDHI's zero-length points left out, as ours).
@@ -44,14 +45,12 @@ def gudhi_job(path, out):
     t4 = time.perf_counter()
     diagrams = []
     for dim in (0, 1):
-        pairs = []
-        for b, d in st.persistence_intervals_in_dimension(dim):
-            if b == d:
-                continue
-            pairs.append({"birth": -b, "death": None if np.isinf(d) else -d})
+        intervals = st.persistence_intervals_in_dimension(dim).tolist()
+        pairs = [{"birth": -b, "death": None if d == float("inf") else -d}
+                 for b, d in intervals if b != d]
         diagrams.append({"dimension": dim, "pairs": pairs})
     with open(out, "w") as f:
-        json.dump({"diagrams": diagrams}, f)
+        f.write(json.dumps({"diagrams": diagrams}))
     t5 = time.perf_counter()
     phases = {"import": t1 - t0, "read": t2 - t1, "build": t3 - t2,
               "persistence": t4 - t3, "write": t5 - t4}
