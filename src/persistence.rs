@@ -18,7 +18,7 @@ use crate::graph::{GraphError, WeightedGraph};
 use crate::lattice::{Combination, Lattice};
 use crate::summary::BettiCurve;
 use crate::triangles;
-use crate::unionfind::{add, sub, UnionFind};
+use crate::unionfind::{add, sub, PlainUnionFind, UnionFind};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -351,24 +351,29 @@ fn compute<'g>(
     }
     let n = graph.vertex_count();
     let edges = graph.edges();
+    if !periodic
+        && !want_cycles
+        && !options.triangles
+        && graph.vertex_values().is_none()
+        && n <= PlainUnionFind::MAX_LEN
+    {
+        return Ok((plain(graph, options, limit_key)?, None));
+    }
 
     // Select and sort the edges of the complex.
-    let mut cut_edges = 0;
-    let mut excluded_edges = 0;
-    let mut sorted: Vec<(u64, u32)> = Vec::with_capacity(edges.len());
-    for (k, e) in edges.iter().enumerate() {
-        if !periodic && e.is_shifted() {
-            cut_edges += 1;
-            continue;
-        }
-        let key = sign * e.weight;
-        if key > limit_key {
-            excluded_edges += 1;
-            continue;
-        }
-        sorted.push((crate::sort::sortable(key), k as u32));
-    }
-    crate::sort::sort_records(&mut sorted);
+    let cut_edges = if periodic {
+        0
+    } else {
+        edges.iter().filter(|e| e.is_shifted()).count()
+    };
+    let sorted = crate::sort::sorted_records(|| {
+        edges.iter().enumerate().filter_map(move |(k, e)| {
+            let key = sign * e.weight;
+            ((periodic || !e.is_shifted()) && key <= limit_key)
+                .then(|| (crate::sort::sortable(key), k as u32))
+        })
+    });
+    let excluded_edges = edges.len() - cut_edges - sorted.len();
     // The sort records hold the keys themselves: no trip back to the edges for them.
     let key_of = |rank: usize| crate::sort::unsortable(sorted[rank].0);
 
@@ -635,6 +640,171 @@ fn compute<'g>(
     Ok((p, cycles))
 }
 
+/// The filtration in its commonest form: open boundary, no triangles, no cycles, no explicit
+/// vertex values. The same elder rule as [`compute`] on a leaner path: the sort carries each
+/// edge's endpoints instead of its index (its stability keeps the tie-break by index), so the
+/// pass over the sorted edges reads them in order instead of at random; the union-find keeps
+/// a vertex's parent (or rank) and birth in one 16-byte node; and the points come out of that
+/// pass in their final order (loops always, components unless equal deaths arrive with
+/// births out of order), written into the diagrams after it.
+fn plain(
+    graph: &WeightedGraph,
+    options: &Options,
+    limit_key: f64,
+) -> Result<Persistence, PersistenceError> {
+    let order = options.order;
+    let sign = order.sign();
+    let n = graph.vertex_count();
+    let edges = graph.edges();
+    let cut_edges = if graph.shift_dim() == 0 {
+        0
+    } else {
+        edges.iter().filter(|e| e.is_shifted()).count()
+    };
+    // Endpoints are below the vertex count, itself at most `PlainUnionFind::MAX_LEN`.
+    let sorted = crate::sort::sorted_records(|| {
+        edges.iter().filter_map(move |e| {
+            let key = sign * e.weight;
+            (!e.is_shifted() && key <= limit_key)
+                .then(|| (crate::sort::sortable(key), [e.u as u32, e.v as u32]))
+        })
+    });
+    let excluded_edges = edges.len() - cut_edges - sorted.len();
+
+    let mut uf = PlainUnionFind::try_new(n).ok_or(PersistenceError::TooLarge {
+        vertices: n,
+        bytes: n.saturating_mul(8),
+    })?;
+    let key_of = |rank: u32| crate::sort::unsortable(sorted[rank as usize].0);
+    // The keys −0 and +0, side by side in the sorted order, are the only equal keys whose
+    // bits differ: where both births are among them the rule is applied to the keys.
+    let zeros = sorted.partition_point(|&(b, _)| b < crate::sort::sortable(-0.0))
+        ..sorted.partition_point(|&(b, _)| b <= crate::sort::sortable(0.0));
+    let keep_zero = options.keep_zero;
+    // The pass over the edges is bound by the latency of its lookups: it notes the points in
+    // a few bytes each, and the diagrams are written after it in streaming passes.
+    let mut deaths: Vec<(f64, f64)> = Vec::new();
+    let mut loop_ranks: Vec<u32> = Vec::with_capacity(sorted.len().saturating_sub(n));
+    // Deaths arrive in filtration order; births need sorting only within equal deaths.
+    let mut d0_sorted = true;
+    let mut last = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+    // The endpoints' nodes are asked for well ahead, their parents' nodes once those are in.
+    const AHEAD: usize = 16;
+    for (rank, &(bits, [u, v])) in sorted.iter().enumerate() {
+        if let Some(&(_, [a, b])) = sorted.get(rank + AHEAD) {
+            uf.prefetch(a);
+            uf.prefetch(b);
+        }
+        if let Some(&(_, [a, b])) = sorted.get(rank + AHEAD / 2) {
+            uf.prefetch_parent(a);
+            uf.prefetch_parent(b);
+        }
+        let key = crate::sort::unsortable(bits);
+        let rank = rank as u32;
+        let ru = uf.enter_and_find(u, rank);
+        let rv = uf.enter_and_find(v, rank);
+        if ru == rv {
+            loop_ranks.push(rank);
+            continue;
+        }
+        let (bu, bv) = (uf.birth(ru), uf.birth(rv));
+        // The elder rule: the component born later dies, the new root keeps the older birth.
+        // Births are ranks, in the order of their keys: a later rank is a key as large, and
+        // where the keys are equal they are the same bits, unless both are zeros.
+        let (young, older) = if zeros.contains(&(bu as usize)) && zeros.contains(&(bv as usize)) {
+            // As on the general path: ties go to the larger root; the older is `min`.
+            let (ku, kv) = (key_of(bu), key_of(bv));
+            let young = if (ku, ru) > (kv, rv) { ku } else { kv };
+            let older = ku.min(kv);
+            (
+                young,
+                if older.to_bits() == ku.to_bits() {
+                    bu
+                } else {
+                    bv
+                },
+            )
+        } else {
+            let later = bu.max(bv);
+            let young = if later == rank { key } else { key_of(later) };
+            (young, bu.min(bv))
+        };
+        if keep_zero || young != key {
+            if key == last.0 && young.total_cmp(&last.1).is_lt() {
+                d0_sorted = false;
+            }
+            last = (key, young);
+            deaths.push((young, key));
+        }
+        uf.union_roots(ru, rv, older);
+    }
+    // The components that never die, by birth (ties in vertex order).
+    let mut essential: Vec<(u64, ())> = uf.roots().map(|b| (sorted[b as usize].0, ())).collect();
+    crate::sort::sort_records(&mut essential);
+    let mut d0: Vec<PersistencePair> = Vec::with_capacity(deaths.len() + essential.len());
+    d0.extend(
+        deaths
+            .iter()
+            .map(|&(b, d)| PersistencePair::new(sign * b, Some(sign * d))),
+    );
+    drop(deaths);
+    if !d0_sorted {
+        sort_pairs(&mut d0, sign);
+    }
+    d0.extend(
+        essential
+            .iter()
+            .map(|&(b, ())| PersistencePair::new(sign * crate::sort::unsortable(b), None)),
+    );
+    // Every loop is essential here, born in filtration order: d1's final order.
+    let d1: Vec<PersistencePair> = loop_ranks
+        .iter()
+        .map(|&r| PersistencePair::new(sign * crate::sort::unsortable(sorted[r as usize].0), None))
+        .collect();
+    drop(loop_ranks);
+    debug_assert!(d0.is_sorted_by(|a, b| pair_order(a, b, sign).is_le()));
+    debug_assert!(d1.is_sorted_by(|a, b| pair_order(a, b, sign).is_le()));
+
+    // The filtration's end, in value space.
+    let end = match order {
+        Order::Superlevel if options.floor.is_finite() => options.floor,
+        Order::Sublevel if options.ceiling.is_finite() => options.ceiling,
+        _ => {
+            let last_edge = sorted.last().map(|&(b, _)| crate::sort::unsortable(b));
+            let last_vertex = uf
+                .entered_births()
+                .map(key_of)
+                .fold(None, |m: Option<f64>, k| Some(m.map_or(k, |m| m.max(k))));
+            let last = match (last_edge, last_vertex) {
+                (Some(a), Some(b)) => Some(a.max(b)),
+                (a, b) => a.or(b),
+            };
+            sign * last.unwrap_or(0.0)
+        }
+    };
+    Ok(Persistence {
+        order,
+        boundary: options.boundary,
+        end,
+        vertices: n,
+        edges: sorted.len(),
+        excluded_edges,
+        cut_edges,
+        triangles: 0,
+        diagrams: vec![
+            Diagram {
+                dimension: 0,
+                pairs: d0,
+            },
+            Diagram {
+                dimension: 1,
+                pairs: d1,
+            },
+        ],
+        spanning: None,
+    })
+}
+
 /// Persistence of many graphs in parallel (rayon), in input order.
 pub fn persistence_batch(
     graphs: &[WeightedGraph],
@@ -652,6 +822,14 @@ fn widen(w: [i32; 3]) -> [i64; 3] {
 /// The pairs come out of the filtration nearly in this order (deaths in order, loops by
 /// birth), so the common case is one check and no sort.
 fn sort_pairs(pairs: &mut [PersistencePair], sign: f64) {
+    let order = |a: &PersistencePair, b: &PersistencePair| pair_order(a, b, sign);
+    if !pairs.is_sorted_by(|a, b| order(a, b).is_le()) {
+        pairs.sort_by(order);
+    }
+}
+
+/// The order of [`sort_pairs`].
+fn pair_order(a: &PersistencePair, b: &PersistencePair, sign: f64) -> std::cmp::Ordering {
     let key = |p: &PersistencePair| {
         (
             p.death.is_none(),
@@ -659,15 +837,10 @@ fn sort_pairs(pairs: &mut [PersistencePair], sign: f64) {
             sign * p.birth,
         )
     };
-    let order = |a: &PersistencePair, b: &PersistencePair| {
-        let (ka, kb) = (key(a), key(b));
-        ka.0.cmp(&kb.0)
-            .then(ka.1.total_cmp(&kb.1))
-            .then(ka.2.total_cmp(&kb.2))
-    };
-    if !pairs.is_sorted_by(|a, b| order(a, b).is_le()) {
-        pairs.sort_by(order);
-    }
+    let (ka, kb) = (key(a), key(b));
+    ka.0.cmp(&kb.0)
+        .then(ka.1.total_cmp(&kb.1))
+        .then(ka.2.total_cmp(&kb.2))
 }
 
 /// [`sort_pairs`], carrying a tag per pair along.
