@@ -1,18 +1,15 @@
 //! `persistence`: weighted-graph CSV in, persistence diagrams and summaries out (JSON).
 
-mod input;
-mod output;
-
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use graph_persistence::{
-    bottleneck, persistence, persistence_with_cycles, wasserstein, Boundary, Diagram,
-    EssentialPolicy, Options, Order, PersistencePair,
+    bottleneck, persistence, persistence_with_cycles, wasserstein, Boundary, EssentialPolicy,
+    Options, Order,
 };
-use input::Parallel;
-use output::{AtomicFile, BettiGrid, Number, Report};
-use serde::Deserialize;
-use std::io::{BufReader, BufWriter, Write};
+use persistence_cli::diagram_file::{close_at, read_diagram};
+use persistence_cli::input::{self, Parallel};
+use persistence_cli::output::{self, AtomicFile, BettiGrid, Number, Report};
+use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 /// Exit status of `distance` when the distance is infinite (the JSON is still written).
@@ -380,66 +377,4 @@ fn write_to(
             file.commit()
         }
     }
-}
-
-/// What `distance` needs of a diagram file; other keys (cycles, curves) are skipped.
-#[derive(Deserialize)]
-struct DiagramFile {
-    order: Order,
-    boundary: Boundary,
-    end: f64,
-    diagrams: Vec<PointsFile>,
-}
-
-#[derive(Deserialize)]
-struct PointsFile {
-    dimension: usize,
-    pairs: Vec<PointFile>,
-}
-
-#[derive(Deserialize)]
-struct PointFile {
-    birth: f64,
-    death: Option<f64>,
-}
-
-/// One dimension of a diagram file, with the file's order, boundary and end.
-struct ReadDiagram {
-    order: Order,
-    boundary: Boundary,
-    end: f64,
-    diagram: Diagram,
-}
-
-fn read_diagram(path: &Path, dimension: usize) -> Result<ReadDiagram> {
-    let name = path.display().to_string();
-    let file = std::fs::File::open(path).with_context(|| format!("cannot read {name}"))?;
-    // Streamed: a file with cycles can be gigabytes, and only the points are kept.
-    let reader = BufReader::with_capacity(1 << 20, file);
-    let out: DiagramFile = serde_json::from_reader(reader).with_context(|| {
-        format!("{name} is not a diagram file written by `persistence diagram`")
-    })?;
-    let Some(d) = out.diagrams.into_iter().find(|d| d.dimension == dimension) else {
-        bail!("{name} has no diagram of dimension {dimension}");
-    };
-    Ok(ReadDiagram {
-        order: out.order,
-        boundary: out.boundary,
-        end: out.end,
-        diagram: Diagram {
-            dimension,
-            pairs: d
-                .pairs
-                .iter()
-                .map(|q| PersistencePair::new(q.birth, q.death))
-                .collect(),
-        },
-    })
-}
-
-fn close_at(mut d: Diagram, end: f64) -> Diagram {
-    for p in &mut d.pairs {
-        p.death.get_or_insert(end);
-    }
-    d
 }
