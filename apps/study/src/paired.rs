@@ -324,7 +324,9 @@ fn rows_csv(rows: &[WindowRow]) -> String {
     s
 }
 
-fn read_rows(path: &Path) -> Result<Vec<WindowRow>, String> {
+/// Reads `paired-windows.csv`, the table that [`run_paired`] resumes from; an error names the
+/// line and the field.
+pub fn read_rows(path: &Path) -> Result<Vec<WindowRow>, String> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let mut lines = text.lines();
