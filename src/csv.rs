@@ -5,7 +5,7 @@
 //! graph on them with the ids as vertex indices. Fields may be quoted and padded with spaces;
 //! a UTF-8 byte-order mark and blank lines are skipped.
 
-use crate::graph::{Edge, GraphError, WeightedGraph};
+use crate::graph::{Edge, GraphError, WeightedGraph, MAX_SHIFT};
 use std::collections::VecDeque;
 use std::io::Read;
 
@@ -289,7 +289,7 @@ impl<R: Read> EdgeReader<R> {
         }
         let mut shift = [0i32; 3];
         for (d, &c) in self.shift_columns.iter().enumerate() {
-            shift[d] = std::str::from_utf8(trim(&r[c]))
+            let s: i64 = std::str::from_utf8(trim(&r[c]))
                 .ok()
                 .and_then(|s| s.parse().ok())
                 .ok_or_else(|| {
@@ -302,6 +302,17 @@ impl<R: Read> EdgeReader<R> {
                         ),
                     )
                 })?;
+            if s.unsigned_abs() > MAX_SHIFT as u64 {
+                return Err(self.error(
+                    line,
+                    format!(
+                        "shift {s} in column `{}` is out of range (shifts are integers from \
+                         -{MAX_SHIFT} to {MAX_SHIFT})",
+                        self.names[c]
+                    ),
+                ));
+            }
+            shift[d] = s as i32;
         }
         Ok(Some(EdgeRow {
             line,
@@ -396,6 +407,24 @@ mod tests {
         );
         let err = rows("source,target,weight\n0,1e3,1\n").unwrap_err();
         assert!(err.to_string().contains("not a vertex id `1e3`"), "{err}");
+    }
+
+    /// Found by fuzzing (apps/fuzz): a shift of `i32::MIN` reached the filtration, whose
+    /// negations and sums of shifts then overflowed.
+    #[test]
+    fn shifts_beyond_the_bound_are_refused_with_their_line() {
+        let err = rows("source,target,weight,shift_x,shift_y\n0,4,0,4,-2147483648\n").unwrap_err();
+        assert!(
+            err.to_string().contains(
+                "t.csv, line 2: shift -2147483648 in column `shift_y` is out of range (shifts \
+                 are integers from -1048576 to 1048576)"
+            ),
+            "{err}"
+        );
+        let ok = rows("source,target,weight,shift_x\n0,1,1,-1048576\n1,2,1,1048576\n").unwrap();
+        assert_eq!((ok[0].shift[0], ok[1].shift[0]), (-MAX_SHIFT, MAX_SHIFT));
+        let err = rows("source,target,weight,shift_x\n0,1,1,1048577\n").unwrap_err();
+        assert!(err.to_string().contains("line 2: shift 1048577"), "{err}");
     }
 
     #[test]

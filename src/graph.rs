@@ -13,6 +13,11 @@ use thiserror::Error;
 /// later on an allocation that cannot succeed.
 pub const MAX_VERTICES: usize = u32::MAX as usize;
 
+/// The largest magnitude of a lattice shift component: a shift says which periodic image an
+/// edge reaches, a few box lengths at most in any network, and this bound (2^20) keeps the
+/// filtration's sums and negations of shifts far inside `i32`.
+pub const MAX_SHIFT: i32 = 1 << 20;
+
 /// One edge `u — v` of weight `w`. On a periodic domain `shift` says which image of `v` the
 /// edge reaches from `u` (in units of the box vectors); reversing the edge negates it.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -89,6 +94,16 @@ pub enum GraphError {
         shift: [i32; 3],
         /// The declared periodic dimension.
         dim: usize,
+    },
+    /// A shift component is beyond ±[`MAX_SHIFT`].
+    #[error("edge {edge} has shift {shift:?}: shift components are integers from -{max} to {max}")]
+    ShiftOutOfRange {
+        /// Index of the edge in the input.
+        edge: usize,
+        /// The shift.
+        shift: [i32; 3],
+        /// The bound, [`MAX_SHIFT`].
+        max: i32,
     },
     /// The periodic dimension is not 1, 2 or 3.
     #[error("periodic dimension must be 1, 2 or 3, got {0}")]
@@ -217,6 +232,13 @@ impl WeightedGraph {
                     edge: k,
                     shift: e.shift,
                     dim: shift_dim,
+                });
+            }
+            if e.shift.iter().any(|c| c.unsigned_abs() > MAX_SHIFT as u32) {
+                return Err(GraphError::ShiftOutOfRange {
+                    edge: k,
+                    shift: e.shift,
+                    max: MAX_SHIFT,
                 });
             }
         }

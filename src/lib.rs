@@ -39,7 +39,7 @@ mod unionfind;
 pub use csv::{EdgeReader, EdgeRow};
 pub use diagram::{Diagram, PersistencePair, WindingLengthError};
 pub use distance::{bottleneck, wasserstein, DistanceError, EssentialPolicy};
-pub use graph::{Edge, GraphError, WeightedGraph, MAX_VERTICES};
+pub use graph::{Edge, GraphError, WeightedGraph, MAX_SHIFT, MAX_VERTICES};
 pub use periodic_box::{BoxError, PeriodicBox};
 pub use persistence::{
     persistence, persistence_batch, persistence_with_cycles, Boundary, Cycles, Options, Order,

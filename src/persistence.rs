@@ -131,6 +131,9 @@ pub enum PersistenceError {
         /// The bytes asked for.
         bytes: usize,
     },
+    /// The lattice offsets of a component, sums of shifts along paths, passed the `i32` range.
+    #[error("the lattice shifts along a path of the graph add up to more than 2^31 box lengths: not a network on the torus")]
+    OffsetOverflow,
     /// The periodic quotient was asked of a graph without lattice shifts.
     #[error("the periodic boundary needs a periodic graph (edges with lattice shifts, built by WeightedGraph::periodic or from shift columns)")]
     NotPeriodic,
@@ -443,8 +446,12 @@ fn compute<'g>(
             let (rv, ov) = uf.find_with_offset(e.v);
             // Image of v in u's sheet: ou + s; v's own offset in its sheet: ov.
             let mut w = ou;
-            add(&mut w, e.shift);
-            sub(&mut w, ov);
+            let fits = add(&mut w, e.shift) & sub(&mut w, ov);
+            // Offsets come from sums of shifts along paths: refused past i32 rather than
+            // wrapped into wrong windings (one check per edge, and for the unions before it).
+            if !fits || uf.overflowed() {
+                return Err(PersistenceError::OffsetOverflow);
+            }
             (ru, rv, w)
         } else {
             (uf.find(e.u), uf.find(e.v), [0; 3])
@@ -495,6 +502,9 @@ fn compute<'g>(
                 tree_edges.push(k);
             }
         }
+    }
+    if uf.overflowed() {
+        return Err(PersistenceError::OffsetOverflow);
     }
     for v in 0..n {
         if uf.birth(v) != f64::INFINITY && uf.find(v) == v {

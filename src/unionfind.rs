@@ -22,6 +22,8 @@ pub(crate) struct UnionFind {
     nodes: Vec<Node>,
     /// Offset of each vertex relative to its parent (empty when not periodic).
     offset: Vec<[i32; 3]>,
+    /// Some offset passed the `i32` range: every offset since may be wrong.
+    overflow: bool,
 }
 
 impl UnionFind {
@@ -48,7 +50,11 @@ impl UnionFind {
             offset.try_reserve_exact(n).ok()?;
             offset.resize(n, [0; 3]);
         }
-        Some(UnionFind { nodes, offset })
+        Some(UnionFind {
+            nodes,
+            offset,
+            overflow: false,
+        })
     }
 
     /// Birth key stored at `x` (the component's oldest birth when `x` is a root).
@@ -103,13 +109,19 @@ impl UnionFind {
         }
     }
 
+    /// Whether an offset has passed the `i32` range (shifts adding up to more than 2^31 box
+    /// lengths along a path): the offsets, and the windings made of them, are then wrong.
+    pub(crate) fn overflowed(&self) -> bool {
+        self.overflow
+    }
+
     /// Root of `x` and the offset of `x` relative to it (periodic only).
     pub(crate) fn find_with_offset(&mut self, x: usize) -> (usize, [i32; 3]) {
         // First pass: find the root and the total offset.
         let mut root = x;
         let mut total = [0i32; 3];
         while self.nodes[root].parent as usize != root {
-            add(&mut total, self.offset[root]);
+            self.overflow |= !add(&mut total, self.offset[root]);
             root = self.nodes[root].parent as usize;
         }
         // Second pass: point every vertex on the path straight at the root.
@@ -120,7 +132,7 @@ impl UnionFind {
             let own = self.offset[y];
             self.nodes[y].parent = root as u32;
             self.offset[y] = remaining;
-            sub(&mut remaining, own);
+            self.overflow |= !sub(&mut remaining, own);
             y = next;
         }
         (root, total)
@@ -134,7 +146,9 @@ impl UnionFind {
         let (root, child, child_offset) = if na.rank >= nb.rank {
             (a, b, b_offset)
         } else {
-            (b, a, neg(b_offset))
+            let (flipped, ok) = neg(b_offset);
+            self.overflow |= !ok;
+            (b, a, flipped)
         };
         self.nodes[child].parent = root as u32;
         if !self.offset.is_empty() {
@@ -150,23 +164,41 @@ impl UnionFind {
     }
 }
 
+/// `a += b` componentwise; `false` when a component overflowed (it then wrapped).
 #[inline]
-pub(crate) fn add(a: &mut [i32; 3], b: [i32; 3]) {
+pub(crate) fn add(a: &mut [i32; 3], b: [i32; 3]) -> bool {
+    let mut ok = true;
     for k in 0..3 {
-        a[k] += b[k];
+        let (x, o) = a[k].overflowing_add(b[k]);
+        a[k] = x;
+        ok &= !o;
     }
+    ok
 }
 
+/// `a -= b` componentwise; `false` when a component overflowed (it then wrapped).
 #[inline]
-pub(crate) fn sub(a: &mut [i32; 3], b: [i32; 3]) {
+pub(crate) fn sub(a: &mut [i32; 3], b: [i32; 3]) -> bool {
+    let mut ok = true;
     for k in 0..3 {
-        a[k] -= b[k];
+        let (x, o) = a[k].overflowing_sub(b[k]);
+        a[k] = x;
+        ok &= !o;
     }
+    ok
 }
 
+/// `-a`, and `false` when a component was `i32::MIN`.
 #[inline]
-pub(crate) fn neg(a: [i32; 3]) -> [i32; 3] {
-    [-a[0], -a[1], -a[2]]
+pub(crate) fn neg(a: [i32; 3]) -> ([i32; 3], bool) {
+    let mut out = [0; 3];
+    let mut ok = true;
+    for k in 0..3 {
+        let (x, o) = a[k].overflowing_neg();
+        out[k] = x;
+        ok &= !o;
+    }
+    (out, ok)
 }
 
 #[cfg(test)]

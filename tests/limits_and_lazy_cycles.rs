@@ -2,8 +2,8 @@
 //! being exactly the ones `persistence` attaches.
 
 use graph_persistence::{
-    persistence, persistence_with_cycles, Boundary, Edge, GraphError, Options, WeightedGraph,
-    MAX_VERTICES,
+    persistence, persistence_with_cycles, Boundary, Edge, GraphError, Options, PersistenceError,
+    WeightedGraph, MAX_SHIFT, MAX_VERTICES,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -24,6 +24,41 @@ fn vertex_counts_beyond_the_index_are_refused() {
             .vertex_count(),
         MAX_VERTICES
     );
+}
+
+/// Found by fuzzing (apps/fuzz): shifts of `i32::MIN` overflowed the filtration's negations,
+/// and large shifts its sums of offsets. Shifts are bounded by `MAX_SHIFT`; offsets that still
+/// pass `i32` along a long path are an error, never wrapped into wrong windings.
+#[test]
+fn shifts_beyond_the_bound_and_offsets_beyond_i32_are_refused() {
+    let edge = Edge::new(0, 1, 1.0).with_shift([0, i32::MIN, 0]);
+    let err = WeightedGraph::periodic(2, vec![edge], 2).unwrap_err();
+    assert!(
+        matches!(err, GraphError::ShiftOutOfRange { edge: 0, max, .. } if max == MAX_SHIFT),
+        "{err}"
+    );
+    let edge = Edge::new(0, 1, 1.0).with_shift([MAX_SHIFT, -MAX_SHIFT, 0]);
+    assert!(WeightedGraph::periodic(2, vec![edge], 2).is_ok());
+    let periodic = Options {
+        boundary: Boundary::Periodic,
+        ..Options::default()
+    };
+    // A chain whose every edge crosses MAX_SHIFT boxes: its ends sit `edges · 2^20` boxes
+    // apart in the cover, past 2^31 for 2100 edges.
+    let chain = |edges: usize| {
+        let e = (0..edges)
+            .map(|k| Edge::new(k, k + 1, 1.0 + k as f64).with_shift([MAX_SHIFT, 0, 0]))
+            .collect();
+        WeightedGraph::periodic(edges + 1, e, 1).unwrap()
+    };
+    assert_eq!(
+        persistence(&chain(2100), &periodic).unwrap_err(),
+        PersistenceError::OffsetOverflow
+    );
+    // Half as far fits: one component, no loop.
+    let p = persistence(&chain(1000), &periodic).unwrap();
+    assert_eq!(p.diagram(0).unwrap().essential_count(), 1);
+    assert!(p.diagram(1).unwrap().pairs.is_empty());
 }
 
 /// A jittered triangulated torus with random weights: loops that wind, loops that do not, and

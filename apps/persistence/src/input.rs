@@ -359,6 +359,27 @@ mod tests {
         assert_eq!((dense[1].u, dense[1].v), (1, 0));
     }
 
+    /// Found by fuzzing (apps/fuzz): `-shift` of `i32::MIN` overflowed in `find_parallel`,
+    /// and such shifts in the filtration's sums; the reader now refuses them with their line.
+    #[test]
+    fn a_shift_of_i32_min_is_refused_with_its_line() {
+        let csv = "source,target,weight,shift_x\n8,2,3,0\n9000000076,8,0,-2147483648\n";
+        let err = read(
+            csv.as_bytes(),
+            "f.csv",
+            None,
+            Parallel::Keep,
+            Order::Superlevel,
+        )
+        .err()
+        .expect("refused");
+        assert!(
+            err.to_string()
+                .contains("f.csv, line 3: shift -2147483648 in column `shift_x` is out of range"),
+            "{err}"
+        );
+    }
+
     #[test]
     fn parallel_edges_up_to_reversal_and_shift() {
         let edges = [

@@ -202,7 +202,8 @@ fn graph_error_edge(e: &GraphError) -> Option<usize> {
         GraphError::SelfLoop { edge, .. }
         | GraphError::VertexOutOfRange { edge, .. }
         | GraphError::NonFiniteWeight { edge, .. }
-        | GraphError::ShiftBeyondDimension { edge, .. } => Some(*edge),
+        | GraphError::ShiftBeyondDimension { edge, .. }
+        | GraphError::ShiftOutOfRange { edge, .. } => Some(*edge),
         _ => None,
     }
 }
