@@ -144,7 +144,9 @@ impl PeriodicBox {
 
     /// Minimum-image separation `r_ij` from `x_i` to the nearest image of `x_j`, and that
     /// image's shift. Exact for any offset: every `s_y` that could beat the best candidate is
-    /// tried.
+    /// tried. The search visits at most `L_x/(2 L_y) + 2` rows of images each way, whatever
+    /// the input: positions so far out that the reductions lose all precision (or NaN) give a
+    /// meaningless image, not an endless search.
     pub fn minimum_image(&self, xi: [f64; 3], xj: [f64; 3]) -> ([f64; 3], [i32; 3]) {
         let [lx, ly, lz] = self.lengths;
         let d = [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]];
@@ -164,13 +166,16 @@ impl PeriodicBox {
         let y0 = d[1] + sy0 * ly;
         let mut best = ([x0, y0, dz], [sx0 as i32, sy0 as i32, sz]);
         let mut best_r2 = x0 * x0 + y0 * y0;
-        // Other rows of images can only win while their y distance alone is smaller.
+        // Other rows of images can only win while their y distance alone is smaller. With the
+        // row of `sy0` reduced, |x0| <= L_x/2 and |y0| <= L_y/2, so no row beyond
+        // L_x/(2 L_y) + 2 can: the bound ends the search where round-off (positions 2^52
+        // boxes away, NaN) keeps `y` from growing. Only checked past the second row.
         for dir in [-1.0, 1.0] {
             let mut k = 1.0;
             loop {
                 let sy = sy0 + dir * k;
                 let y = d[1] + sy * ly;
-                if y * y >= best_r2 {
+                if y * y >= best_r2 || (k > 2.0 && k > 0.5 * lx / ly + 2.0) {
                     break;
                 }
                 let (x, sx) = best_x(sy);

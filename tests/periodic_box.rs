@@ -123,6 +123,24 @@ fn hand_worked_lees_edwards_image() {
     assert_eq!(d.shear_offset(), 8.0);
 }
 
+/// Found by fuzzing the LF_DEM reader (apps/fuzz): from a position of 2e292 the rows of
+/// images stopped moving in round-off and the search never ended; NaN did the same.
+#[test]
+fn far_or_nan_positions_end_the_search() {
+    let l = 9.661789777606845;
+    let b = PeriodicBox::new_2d(l, l)
+        .unwrap()
+        .with_shear_offset(0.1 * l)
+        .unwrap();
+    let far = [0.0, 1.99584030953472e292, 0.0];
+    let _ = b.minimum_image(far, [5.074943398509566, 4.657120996250931, 0.0]);
+    let (sep, _) = b.minimum_image([f64::NAN, 0.0, 0.0], [1.0, 1.0, 0.0]);
+    assert!(sep[0].is_nan());
+    // In the cell nothing changes (the brute-force property above covers the rest).
+    let (_, shift) = b.minimum_image([0.5, 0.5, 0.0], [l - 0.5, l - 0.5, 0.0]);
+    assert_eq!(shift, [-1, -1, 0]);
+}
+
 #[test]
 fn bad_boxes_are_errors() {
     assert!(PeriodicBox::new_2d(0.0, 1.0).is_err());
