@@ -112,6 +112,9 @@ pub enum LfdemError {
 
 type Result<T> = std::result::Result<T, LfdemError>;
 
+/// The largest ratio of two box sides the reader accepts.
+pub const MAX_ASPECT: f64 = 1000.0;
+
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> LfdemError + '_ {
     move |source| LfdemError::Io {
         path: path.to_path_buf(),
@@ -508,6 +511,29 @@ impl Geometry {
         } else {
             [lf[0], lf[2], lf[1]]
         };
+        // The minimum image searches rows of images in proportion to the box's aspect ratio:
+        // sides this far apart are no simulation box, and would make that search endless.
+        let axes: &[usize] = if dim == 2 { &[0, 2] } else { &[0, 1, 2] };
+        let (long, short) = (
+            axes.iter()
+                .copied()
+                .fold(axes[0], |a, k| if lf[k] > lf[a] { k } else { a }),
+            axes.iter()
+                .copied()
+                .fold(axes[0], |a, k| if lf[k] < lf[a] { k } else { a }),
+        );
+        if lf[long] > MAX_ASPECT * lf[short] {
+            let name = ["Lx", "Ly", "Lz"];
+            return Err(parse_err(
+                &par.path,
+                par.header.lengths[short].map_or(1, |(_, line)| line),
+                format!(
+                    "box {} = {:?} and {} = {:?}: sides more than {MAX_ASPECT} times apart are not \
+                     a simulation box",
+                    name[long], lf[long], name[short], lf[short]
+                ),
+            ));
+        }
         let geometry = Geometry {
             dim,
             lf,
@@ -758,6 +784,23 @@ impl FrameReader {
                     row.line,
                     format!("radius {} is not positive", v[1]),
                 ));
+            }
+            // LF_DEM's positions are centred, within half a box of 0; beyond a whole box the
+            // file is corrupt (and a position of 1e308 cannot be wrapped into the cell).
+            for (a, name) in [(0, "x"), (1, "y"), (2, "z")] {
+                let x = v[2 + a];
+                if g.lf[a] > 0.0 && x.abs() > g.lf[a] {
+                    return Err(parse_err(
+                        &self.par.path,
+                        row.line,
+                        format!(
+                            "particle {k}: position {name} = {x:?} lies more than a box length \
+                             from the centre (LF_DEM's positions are centred, within ±L{name}/2; \
+                             L{name} = {:?})",
+                            g.lf[a]
+                        ),
+                    ));
+                }
             }
             radii.push(v[1]);
             let (p, _) = pbox.wrap(g.position_from_lf([v[2], v[3], v[4]]));

@@ -470,6 +470,37 @@ fn malformed_files_name_file_and_line() {
     ));
 }
 
+/// Found by fuzzing (apps/fuzz): a position of 1.8e308 could not be wrapped into the box and
+/// sent the minimum-image search into an endless loop, as did box sides 10^324 apart.
+#[test]
+fn positions_far_outside_the_box_and_absurd_boxes_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = copy_sample(SMALL, &tmp.path().join("far"));
+    edit(&run.par, |t| {
+        t.replacen(
+            "1 1 6.55551 0 -0.575333 ",
+            "1 1 6.55551 0 1.7976931348623157e308 ",
+            1,
+        )
+    });
+    let m = read_run(&run).map(|_| ()).unwrap_err().to_string();
+    assert!(
+        m.contains("par_D2N100")
+            && m.contains(":22: particle 1: position z = 1.7976931348623157e308")
+            && m.contains("more than a box length from the centre"),
+        "{m}"
+    );
+    let run = copy_sample(SMALL, &tmp.path().join("thin"));
+    for path in [&run.par, &run.int] {
+        edit(path, |t| t.replacen("# Lz 23.1135", "# Lz 5e-324", 1));
+    }
+    let m = read_run(&run).map(|_| ()).unwrap_err().to_string();
+    assert!(
+        m.contains(":6: box Lx = 23.1135 and Lz = 5e-324: sides more than 1000 times apart"),
+        "{m}"
+    );
+}
+
 #[test]
 fn several_runs_in_one_folder_are_not_guessed_between() {
     let tmp = tempfile::tempdir().unwrap();
