@@ -153,6 +153,12 @@ pub fn read_lfdem_data(path: &Path) -> Result<RheologySeries, RheologyError> {
             if let Some((num, name)) = rest.split_once(':') {
                 let num = num.split('-').next().unwrap_or("").trim();
                 if let Ok(n) = num.parse::<usize>() {
+                    if n == 0 {
+                        return Err(perr(
+                            k + 1,
+                            format!("`{t}`: LF_DEM numbers its columns from 1, not 0"),
+                        ));
+                    }
                     names.push((n, name.trim().to_string()));
                 }
             }
@@ -220,6 +226,19 @@ mod tests {
         .unwrap();
         let s = read_rheology_csv(&p).unwrap();
         assert_eq!(s.summary(Some(10.0), 1.0).eta_r, Some(f64::INFINITY));
+    }
+
+    /// Found by fuzzing (apps/fuzz): a column numbered 0 underflowed the column index.
+    #[test]
+    fn a_column_numbered_0_is_an_error_naming_its_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("data_x.dat");
+        std::fs::write(&p, "#2:cumulated shear strain\n#0:shear rate\n0\n").unwrap();
+        let e = read_lfdem_data(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("data_x.dat") && e.contains("line 2") && e.contains("from 1, not 0"),
+            "{e}"
+        );
     }
 
     #[test]
