@@ -667,7 +667,469 @@ fn kv<'a>(kvs: &'a [KeyValue], key: &str) -> Option<&'a str> {
 
 fn open(path: &Path) -> Result<SerializedFileReader<File>> {
     let file = File::open(path).map_err(io_err(path))?;
-    SerializedFileReader::new(file).map_err(pq_err(path))
+    let mut pages = file.try_clone().map_err(io_err(path))?;
+    let reader = SerializedFileReader::new(file).map_err(pq_err(path))?;
+    layout::check(path, &mut pages, reader.metadata()).map_err(|message| invalid(path, message))?;
+    Ok(reader)
+}
+
+/// Checks of a file's layout before the Parquet decoder reads its pages.
+///
+/// The decoder believes the sizes and counts that the footer and the page headers state: it
+/// reserves the uncompressed size a page header claims (up to 2 GiB), as many values as a
+/// page and its row group claim, and panics on a column chunk with a negative offset or on a
+/// dictionary-encoded page without a dictionary. So every column chunk is first walked page
+/// by page, reading each page header (Thrift compact protocol) here, and refused unless its
+/// pages tile the chunk inside the file, each page's uncompressed size is one its codec can
+/// produce from its compressed size, a dictionary page comes before any page that needs one,
+/// and the rows the footer counts could fit in the file.
+mod layout {
+    use parquet::basic::{Compression, Type as PhysicalType};
+    use parquet::file::metadata::ParquetMetaData;
+    use std::fs::File;
+    use std::io::{Read, Seek, SeekFrom};
+    use std::path::Path;
+
+    /// A Snappy block expands at most 64/3 times (a 3-byte copy of 64 bytes); with room.
+    const SNAPPY_RATIO: i64 = 24;
+
+    /// The fields of a page header the checks need.
+    #[derive(Default)]
+    struct PageHead {
+        kind: Option<i32>,
+        uncompressed: Option<i32>,
+        compressed: Option<i32>,
+        /// Values of a data or dictionary page.
+        values: Option<i32>,
+        /// Encoding of a data page's values.
+        encoding: Option<i32>,
+    }
+
+    const DICTIONARY_PAGE: i32 = 2;
+    const DATA_PAGE: i32 = 0;
+    const INDEX_PAGE: i32 = 1;
+    const DATA_PAGE_V2: i32 = 3;
+    const PLAIN_DICTIONARY: i32 = 2;
+    const RLE_DICTIONARY: i32 = 8;
+
+    /// The Thrift compact protocol, enough to read a page header and skip the rest of it.
+    struct Thrift<'a> {
+        bytes: &'a [u8],
+        at: usize,
+    }
+
+    /// Why a header could not be read: cut short by the window, or malformed.
+    enum Bad {
+        Short,
+        Malformed(String),
+    }
+
+    type Parse<T> = std::result::Result<T, Bad>;
+
+    fn malformed<T>(m: impl Into<String>) -> Parse<T> {
+        Err(Bad::Malformed(m.into()))
+    }
+
+    impl Thrift<'_> {
+        fn byte(&mut self) -> Parse<u8> {
+            let b = *self.bytes.get(self.at).ok_or(Bad::Short)?;
+            self.at += 1;
+            Ok(b)
+        }
+
+        fn take(&mut self, n: u64) -> Parse<()> {
+            let end = usize::try_from(n)
+                .ok()
+                .and_then(|n| self.at.checked_add(n))
+                .ok_or(Bad::Short)?;
+            if end > self.bytes.len() {
+                return Err(Bad::Short);
+            }
+            self.at = end;
+            Ok(())
+        }
+
+        fn varint(&mut self) -> Parse<u64> {
+            let mut x = 0u64;
+            for shift in (0..64).step_by(7) {
+                let b = self.byte()?;
+                x |= u64::from(b & 0x7f) << shift;
+                if b & 0x80 == 0 {
+                    return Ok(x);
+                }
+            }
+            malformed("a varint longer than 10 bytes")
+        }
+
+        fn int(&mut self) -> Parse<i64> {
+            let n = self.varint()?;
+            Ok((n >> 1) as i64 ^ -((n & 1) as i64))
+        }
+
+        fn i32(&mut self) -> Parse<i32> {
+            let v = self.int()?;
+            i32::try_from(v).or_else(|_| malformed(format!("{v} where a 32-bit integer belongs")))
+        }
+
+        /// The next field's id and type, or `None` at the end of the struct.
+        fn field(&mut self, last: &mut i16) -> Parse<Option<(i16, u8)>> {
+            let b = self.byte()?;
+            if b == 0 {
+                return Ok(None);
+            }
+            let delta = i16::from(b >> 4);
+            let id = if delta == 0 {
+                let v = self.int()?;
+                i16::try_from(v).or_else(|_| malformed(format!("field id {v}")))?
+            } else {
+                last.checked_add(delta)
+                    .map_or_else(|| malformed("field id past 32767"), Ok)?
+            };
+            *last = id;
+            Ok(Some((id, b & 0x0f)))
+        }
+
+        /// Skips a value of compact type `ty` (a list element when `element`: booleans then
+        /// take a byte). Every value takes at least one byte, so no count can loop for long.
+        fn skip(&mut self, ty: u8, element: bool, depth: u32) -> Parse<()> {
+            if depth > 32 {
+                return malformed("nested more than 32 deep");
+            }
+            match ty {
+                1 | 2 if element => self.byte().map(drop),
+                1 | 2 => Ok(()),
+                3 => self.byte().map(drop),
+                4..=6 => self.varint().map(drop),
+                7 => self.take(8),
+                8 => {
+                    let n = self.varint()?;
+                    self.take(n)
+                }
+                9 | 10 => {
+                    let h = self.byte()?;
+                    let mut n = u64::from(h >> 4);
+                    if n == 15 {
+                        n = self.varint()?;
+                    }
+                    for _ in 0..n {
+                        self.skip(h & 0x0f, true, depth + 1)?;
+                    }
+                    Ok(())
+                }
+                11 => {
+                    let n = self.varint()?;
+                    if n > 0 {
+                        let kv = self.byte()?;
+                        for _ in 0..n {
+                            self.skip(kv >> 4, true, depth + 1)?;
+                            self.skip(kv & 0x0f, true, depth + 1)?;
+                        }
+                    }
+                    Ok(())
+                }
+                12 => {
+                    let mut last = 0;
+                    while let Some((_, t)) = self.field(&mut last)? {
+                        self.skip(t, false, depth + 1)?;
+                    }
+                    Ok(())
+                }
+                _ => malformed(format!("unknown Thrift type {ty}")),
+            }
+        }
+
+        /// A data (or dictionary) page header inside the page header: its value count (field
+        /// 1) and, at field `encoding`, its values' encoding.
+        fn sub_header(&mut self, encoding: i16, h: &mut PageHead) -> Parse<()> {
+            let mut last = 0;
+            while let Some((id, ty)) = self.field(&mut last)? {
+                match (id, ty) {
+                    (1, 5) => h.values = Some(self.i32()?),
+                    (f, 5) if f == encoding => h.encoding = Some(self.i32()?),
+                    _ => self.skip(ty, false, 2)?,
+                }
+            }
+            Ok(())
+        }
+
+        fn page_head(&mut self) -> Parse<PageHead> {
+            let mut h = PageHead::default();
+            let mut last = 0;
+            while let Some((id, ty)) = self.field(&mut last)? {
+                match (id, ty) {
+                    (1, 5) => h.kind = Some(self.i32()?),
+                    (2, 5) => h.uncompressed = Some(self.i32()?),
+                    (3, 5) => h.compressed = Some(self.i32()?),
+                    (5, 12) => self.sub_header(2, &mut h)?,
+                    (7, 12) => self.sub_header(0, &mut h)?,
+                    (8, 12) => self.sub_header(4, &mut h)?,
+                    _ => self.skip(ty, false, 1)?,
+                }
+            }
+            Ok(h)
+        }
+    }
+
+    /// The header of the page at `pos` (before `end`) and its length, read through a window
+    /// that grows while the header does not fit it.
+    fn read_head(file: &mut File, pos: u64, end: u64) -> Result<(PageHead, u64), String> {
+        let mut window = 1u64 << 16;
+        loop {
+            let n = window.min(end - pos);
+            let mut buf = Vec::new();
+            file.seek(SeekFrom::Start(pos))
+                .and_then(|_| file.by_ref().take(n).read_to_end(&mut buf))
+                .map_err(|e| format!("cannot read the page at byte {pos}: {e}"))?;
+            let mut t = Thrift { bytes: &buf, at: 0 };
+            match t.page_head() {
+                Ok(h) => return Ok((h, t.at as u64)),
+                Err(Bad::Short) if n < end - pos => window *= 4,
+                Err(Bad::Short) => {
+                    return Err(format!(
+                        "the page header at byte {pos} runs past its column chunk"
+                    ))
+                }
+                Err(Bad::Malformed(m)) => {
+                    return Err(format!("the page header at byte {pos} is malformed: {m}"))
+                }
+            }
+        }
+    }
+
+    /// Bytes of the smallest value of a physical type (a boolean is a bit: 0).
+    fn value_bytes(t: PhysicalType, type_length: i32) -> i64 {
+        match t {
+            PhysicalType::BOOLEAN => 0,
+            PhysicalType::INT32 | PhysicalType::FLOAT | PhysicalType::BYTE_ARRAY => 4,
+            PhysicalType::INT64 | PhysicalType::DOUBLE => 8,
+            PhysicalType::INT96 => 12,
+            PhysicalType::FIXED_LEN_BYTE_ARRAY => i64::from(type_length.max(1)),
+        }
+    }
+
+    /// Checks the layout of the file read as `meta` (see the module documentation).
+    pub(super) fn check(
+        path: &Path,
+        file: &mut File,
+        meta: &ParquetMetaData,
+    ) -> Result<(), String> {
+        let len = file
+            .metadata()
+            .map_err(|e| format!("cannot read {}: {e}", path.display()))?
+            .len();
+        let mut rows: i64 = 0;
+        for g in 0..meta.num_row_groups() {
+            let rg = meta.row_group(g);
+            if rg.num_rows() < 0 {
+                return Err(format!("row group {g} has {} rows", rg.num_rows()));
+            }
+            rows = rows
+                .checked_add(rg.num_rows())
+                .ok_or_else(|| "the row groups' rows overflow a 64-bit count".to_string())?;
+            for c in 0..rg.num_columns() {
+                let col = rg.column(c);
+                let name = col.column_path().string();
+                let at = |what: String| format!("column `{name}` of row group {g}: {what}");
+                let start = col
+                    .dictionary_page_offset()
+                    .unwrap_or_else(|| col.data_page_offset());
+                let size = col.compressed_size();
+                let end = start.checked_add(size).filter(|_| start >= 0 && size >= 0);
+                let Some(end) = end.filter(|&e| e as u64 <= len) else {
+                    return Err(at(format!(
+                        "its {size} bytes from byte {start} are not inside the file's {len}"
+                    )));
+                };
+                let min_value = value_bytes(col.column_type(), col.column_descr().type_length());
+                let (mut pos, end) = (start as u64, end as u64);
+                let mut dictionary = false;
+                while pos < end {
+                    let (h, head_len) = read_head(file, pos, end).map_err(&at)?;
+                    let (Some(kind), Some(raw), Some(packed)) =
+                        (h.kind, h.uncompressed, h.compressed)
+                    else {
+                        return Err(at(format!(
+                            "the page header at byte {pos} lacks its type or sizes"
+                        )));
+                    };
+                    let (raw, packed) = (i64::from(raw), i64::from(packed));
+                    if raw < 0 || packed < 0 || (pos + head_len) as i64 + packed > end as i64 {
+                        return Err(at(format!(
+                            "the page at byte {pos} ({packed} bytes, {raw} uncompressed) does \
+                             not fit its column chunk (bytes {start}..{end})"
+                        )));
+                    }
+                    let most = match col.compression() {
+                        Compression::SNAPPY => SNAPPY_RATIO * packed + 64,
+                        Compression::UNCOMPRESSED => packed,
+                        // Not decoded by this build: the decoder refuses them itself.
+                        _ => i64::MAX,
+                    };
+                    if raw > most {
+                        return Err(at(format!(
+                            "the page at byte {pos} claims {raw} bytes uncompressed from \
+                             {packed}, more than {:?} can expand to",
+                            col.compression()
+                        )));
+                    }
+                    let values = i64::from(h.values.unwrap_or(0));
+                    match kind {
+                        DICTIONARY_PAGE => {
+                            if dictionary {
+                                return Err(at(format!("a second dictionary page at byte {pos}")));
+                            }
+                            dictionary = true;
+                            // Plain values: the page must hold them.
+                            if values < 0
+                                || values.saturating_mul(min_value) > raw
+                                || values > raw.saturating_mul(8)
+                            {
+                                return Err(at(format!(
+                                    "the dictionary page at byte {pos} claims {values} values \
+                                     in {raw} bytes"
+                                )));
+                            }
+                        }
+                        DATA_PAGE | DATA_PAGE_V2 => {
+                            if values < 0 {
+                                return Err(at(format!(
+                                    "the page at byte {pos} claims {values} values"
+                                )));
+                            }
+                            let needs =
+                                matches!(h.encoding, Some(PLAIN_DICTIONARY | RLE_DICTIONARY));
+                            if needs && !dictionary {
+                                return Err(at(format!(
+                                    "the page at byte {pos} is dictionary-encoded but no \
+                                     dictionary page comes before it"
+                                )));
+                            }
+                        }
+                        INDEX_PAGE => {}
+                        other => return Err(at(format!("page type {other} at byte {pos}"))),
+                    }
+                    pos += head_len + packed as u64;
+                }
+            }
+        }
+        let stated = meta.file_metadata().num_rows();
+        if rows != stated {
+            return Err(format!(
+                "the row groups hold {rows} rows but the footer says {stated}"
+            ));
+        }
+        // Every row of a frame table holds at least 28 bytes of plain numbers, which no codec
+        // here packs below a byte.
+        if rows as u64 > len {
+            return Err(format!(
+                "the footer counts {rows} rows, more than a frame file of {len} bytes can hold"
+            ));
+        }
+        Ok(())
+    }
+
+    #[cfg(test)]
+    mod tests {
+        use super::check;
+        use crate::frame::Frame;
+        use crate::frames_io::{chunk_path, write_chunk_at, PARTICLES_TABLE};
+        use parquet::file::metadata::ParquetMetaData;
+        use parquet::file::reader::{FileReader, SerializedFileReader};
+        use std::fs::File;
+        use std::path::PathBuf;
+
+        /// A real particles file and its metadata.
+        fn sample(dir: &std::path::Path) -> (PathBuf, ParquetMetaData) {
+            let frame = Frame {
+                dim: 2,
+                strain: 0.5,
+                shear_offset: 0.25,
+                box_lengths: [10.0, 10.0, 0.0],
+                shear_rate: 1.0,
+                stress: 2.0,
+                radii: vec![1.0, 1.4, 1.0],
+                positions: vec![[1.0, 2.0, 0.0], [4.0, 5.0, 0.0], [7.0, 8.0, 0.0]],
+                interactions: Vec::new(),
+            };
+            write_chunk_at(dir, 0, 0, &[frame]).unwrap();
+            let path = chunk_path(dir, PARTICLES_TABLE, 0);
+            let reader = SerializedFileReader::new(File::open(&path).unwrap()).unwrap();
+            let meta = reader.metadata().clone();
+            check(&path, &mut File::open(&path).unwrap(), &meta).expect("a file of ours passes");
+            (path, meta)
+        }
+
+        /// `meta` with column `name` of row group 0 changed by `edit`.
+        fn edited(
+            meta: &ParquetMetaData,
+            name: &str,
+            edit: impl Fn(
+                parquet::file::metadata::ColumnChunkMetaDataBuilder,
+                &parquet::file::metadata::ColumnChunkMetaData,
+            ) -> parquet::file::metadata::ColumnChunkMetaDataBuilder,
+        ) -> ParquetMetaData {
+            let mut b = meta.clone().into_builder();
+            let groups = b.take_row_groups();
+            let groups = groups
+                .into_iter()
+                .map(|rg| {
+                    let columns = rg
+                        .columns()
+                        .iter()
+                        .map(|c| {
+                            if c.column_path().string() == name {
+                                edit(c.clone().into_builder(), c).build().unwrap()
+                            } else {
+                                c.clone()
+                            }
+                        })
+                        .collect();
+                    rg.into_builder()
+                        .set_column_metadata(columns)
+                        .build()
+                        .unwrap()
+                })
+                .collect();
+            b.set_row_groups(groups).build()
+        }
+
+        /// Found by fuzzing (apps/fuzz): a negative column size made the decoder panic
+        /// ("column start and length should not be negative").
+        #[test]
+        fn a_column_chunk_outside_the_file_is_refused() {
+            let tmp = tempfile::tempdir().unwrap();
+            let (path, meta) = sample(tmp.path());
+            let bad = edited(&meta, "ly", |b, _| b.set_total_compressed_size(-24));
+            let e = check(&path, &mut File::open(&path).unwrap(), &bad).unwrap_err();
+            assert!(
+                e.starts_with("column `ly` of row group 0: its -24 bytes from byte"),
+                "{e}"
+            );
+            assert!(e.contains("are not inside the file's"), "{e}");
+        }
+
+        /// Found by fuzzing (apps/fuzz): a dictionary-encoded page without its dictionary
+        /// made the decoder panic ("Decoder for dict should have been set").
+        #[test]
+        fn a_dictionary_page_missing_before_its_data_is_refused() {
+            let tmp = tempfile::tempdir().unwrap();
+            let (path, meta) = sample(tmp.path());
+            let bad = edited(&meta, "radius", |b, c| {
+                let dict = c
+                    .dictionary_page_offset()
+                    .expect("radius is dictionary-encoded");
+                let skipped = c.data_page_offset() - dict;
+                b.set_dictionary_page_offset(None)
+                    .set_total_compressed_size(c.compressed_size() - skipped)
+            });
+            let e = check(&path, &mut File::open(&path).unwrap(), &bad).unwrap_err();
+            assert!(
+                e.starts_with("column `radius` of row group 0: the page at byte")
+                    && e.ends_with("is dictionary-encoded but no dictionary page comes before it"),
+                "{e}"
+            );
+        }
+    }
 }
 
 fn info_of(path: &Path, reader: &SerializedFileReader<File>) -> Result<ChunkInfo> {
@@ -701,9 +1163,26 @@ fn info_of(path: &Path, reader: &SerializedFileReader<File>) -> Result<ChunkInfo
     };
     let rows = usize::try_from(meta.num_rows())
         .map_err(|_| invalid(path, format!("negative row count {}", meta.num_rows())))?;
+    let (first_frame, frames) = (
+        number("suspension.first_frame")?,
+        number("suspension.frames")?,
+    );
+    // Frame indices are i64 in the rows.
+    if first_frame
+        .checked_add(frames)
+        .is_none_or(|end| end > i64::MAX as usize)
+    {
+        return Err(invalid(
+            path,
+            format!(
+                "`suspension.first_frame` = {first_frame} and `suspension.frames` = {frames} \
+                 go past the largest frame index, 2^63 - 1"
+            ),
+        ));
+    }
     Ok(ChunkInfo {
-        first_frame: number("suspension.first_frame")?,
-        frames: number("suspension.frames")?,
+        first_frame,
+        frames,
         rows,
     })
 }
@@ -855,7 +1334,8 @@ fn frames_from_particles(path: &Path, info: &ChunkInfo, mut cols: Vec<Col>) -> R
     let x = take_f64(&mut cols[11]);
     let y = take_f64(&mut cols[12]);
     let z = take_f64(&mut cols[13]);
-    let mut frames: Vec<Frame> = Vec::with_capacity(info.frames);
+    // Every frame has a particle row: no more frames than rows to reserve for.
+    let mut frames: Vec<Frame> = Vec::with_capacity(info.frames.min(frame.len()));
     for r in 0..frame.len() {
         let fi = frame[r];
         let current = (info.first_frame + frames.len()) as i64 - 1;

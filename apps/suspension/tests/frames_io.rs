@@ -233,6 +233,35 @@ fn corrupt_and_truncated_files_are_clear_errors() {
     assert!(read_chunk(dir, 0).is_err());
 }
 
+/// Found by fuzzing (apps/fuzz): a page header claiming up to 2 GiB uncompressed made the
+/// Parquet decoder reserve that much for a file of a few kilobytes.
+#[test]
+fn a_page_claiming_more_than_its_codec_can_expand_to_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("frames");
+    write_chunk_at(&dir, 0, 0, &[frame(2, 5, 1)]).unwrap();
+    let path = chunk_path(&dir, PARTICLES_TABLE, 0);
+    let mut bytes = fs::read(&path).unwrap();
+    // The first page header, at byte 4: field 1 (i32) its type, field 2 (i32) its size.
+    assert_eq!(
+        (bytes[4], bytes[6]),
+        (0x15, 0x15),
+        "compact-protocol field headers"
+    );
+    let end = 7 + bytes[7..].iter().position(|&b| b < 0x80).unwrap() + 1;
+    // 2^31 - 1 as a zigzag varint.
+    bytes.splice(7..end, [0xfe, 0xff, 0xff, 0xff, 0x0f]);
+    fs::write(&path, &bytes).unwrap();
+    let m = message(read_chunk(&dir, 0).unwrap_err());
+    assert!(
+        m.contains(
+            "chunk-000000.parquet: column `frame` of row group 0: the page at byte 4 \
+                    claims 2147483647 bytes uncompressed from"
+        ),
+        "{m}"
+    );
+}
+
 #[test]
 fn missing_pieces_are_named() {
     let tmp = tempfile::tempdir().unwrap();
