@@ -682,7 +682,9 @@ fn open(path: &Path) -> Result<SerializedFileReader<File>> {
 /// by page, reading each page header (Thrift compact protocol) here, and refused unless its
 /// pages tile the chunk inside the file, each page's uncompressed size is one its codec can
 /// produce from its compressed size, a dictionary page comes before any page that needs one,
-/// and the rows the footer counts could fit in the file.
+/// and the rows the footer counts could fit in the file. Values must be encoded as frame
+/// files are (PLAIN, RLE or a dictionary): the decoders of the other encodings are not needed,
+/// and not all of them check their input.
 mod layout {
     use parquet::basic::{Compression, Type as PhysicalType};
     use parquet::file::metadata::ParquetMetaData;
@@ -709,7 +711,9 @@ mod layout {
     const DATA_PAGE: i32 = 0;
     const INDEX_PAGE: i32 = 1;
     const DATA_PAGE_V2: i32 = 3;
+    const PLAIN: i32 = 0;
     const PLAIN_DICTIONARY: i32 = 2;
+    const RLE: i32 = 3;
     const RLE_DICTIONARY: i32 = 8;
 
     /// The Thrift compact protocol, enough to read a page header and skip the rest of it.
@@ -996,8 +1000,16 @@ mod layout {
                                     "the page at byte {pos} claims {values} values"
                                 )));
                             }
-                            let needs =
-                                matches!(h.encoding, Some(PLAIN_DICTIONARY | RLE_DICTIONARY));
+                            // The encodings frame files are written in; the decoders of the
+                            // others are not needed, and not all of them check their input.
+                            let encoding = h.encoding.unwrap_or(-1);
+                            if ![PLAIN, PLAIN_DICTIONARY, RLE, RLE_DICTIONARY].contains(&encoding) {
+                                return Err(at(format!(
+                                    "the page at byte {pos} has value encoding {encoding}; frame \
+                                     files use PLAIN (0), RLE (3) or a dictionary (2, 8)"
+                                )));
+                            }
+                            let needs = matches!(encoding, PLAIN_DICTIONARY | RLE_DICTIONARY);
                             if needs && !dictionary {
                                 return Err(at(format!(
                                     "the page at byte {pos} is dictionary-encoded but no \
@@ -1106,6 +1118,33 @@ mod layout {
                 "{e}"
             );
             assert!(e.contains("are not inside the file's"), "{e}");
+        }
+
+        /// Found by fuzzing (apps/fuzz): a BYTE_STREAM_SPLIT page whose data did not match
+        /// its value count made the decoder index out of bounds.
+        #[test]
+        fn an_encoding_frame_files_do_not_use_is_refused() {
+            let tmp = tempfile::tempdir().unwrap();
+            let (path, meta) = sample(tmp.path());
+            let x = meta.row_group(0).columns().iter();
+            let x = x.clone().find(|c| c.column_path().string() == "x").unwrap();
+            let at = x.data_page_offset() as usize;
+            let mut bytes = std::fs::read(&path).unwrap();
+            // Field 5 (the data page header): field 1, 3 values; field 2, encoding PLAIN.
+            let k = bytes[at..]
+                .windows(5)
+                .position(|w| w == [0x2c, 0x15, 0x06, 0x15, 0x00])
+                .expect("the data page header of `x`")
+                + at
+                + 4;
+            bytes[k] = 0x12; // zigzag 9: BYTE_STREAM_SPLIT
+            std::fs::write(&path, &bytes).unwrap();
+            let e = check(&path, &mut File::open(&path).unwrap(), &meta).unwrap_err();
+            assert!(
+                e.starts_with("column `x` of row group 0: the page at byte")
+                    && e.contains("has value encoding 9; frame files use PLAIN"),
+                "{e}"
+            );
         }
 
         /// Found by fuzzing (apps/fuzz): a dictionary-encoded page without its dictionary
