@@ -12,7 +12,7 @@
 //! plain line that the one-pass parse does not take as it is (spaces, a `+`, a malformed
 //! number) goes through the same field checks as the `csv` crate's records.
 
-use crate::graph::{Edge, GraphError, WeightedGraph};
+use crate::graph::{Edge, GraphError, WeightedGraph, MAX_SHIFT};
 use std::collections::VecDeque;
 use std::io::{Chain, Cursor, Read};
 
@@ -286,7 +286,7 @@ fn quick_id(line: &[u8], at: &mut usize) -> Option<u64> {
     (i > start && x <= MAX_ID).then_some(x)
 }
 
-/// An optional `-` and up to 10 digits as an `i32`.
+/// An optional `-` and up to 10 digits as a shift within ±`MAX_SHIFT`.
 #[inline]
 fn quick_shift(line: &[u8], at: &mut usize) -> Option<i32> {
     let negative = line.get(*at) == Some(&b'-');
@@ -308,7 +308,9 @@ fn quick_shift(line: &[u8], at: &mut usize) -> Option<i32> {
     if i == start {
         return None;
     }
-    i32::try_from(if negative { -x } else { x }).ok()
+    // Beyond the lattice's bound: the checked path refuses it with its line.
+    let v = if negative { -x } else { x };
+    (v.unsigned_abs() <= MAX_SHIFT as u64).then_some(v as i32)
 }
 
 impl<R: Read> EdgeReader<R> {
@@ -615,7 +617,7 @@ impl<R: Read> EdgeReader<R> {
         }
         let mut shift = [0i32; 3];
         for (d, &c) in self.shift_columns.iter().enumerate() {
-            shift[d] = std::str::from_utf8(trim(field(c)))
+            let s: i64 = std::str::from_utf8(trim(field(c)))
                 .ok()
                 .and_then(|s| s.parse().ok())
                 .ok_or_else(|| {
@@ -628,6 +630,17 @@ impl<R: Read> EdgeReader<R> {
                         ),
                     )
                 })?;
+            if s.unsigned_abs() > MAX_SHIFT as u64 {
+                return Err(self.error(
+                    line,
+                    format!(
+                        "shift {s} in column `{}` is out of range (shifts are integers from \
+                         -{MAX_SHIFT} to {MAX_SHIFT})",
+                        self.names[c]
+                    ),
+                ));
+            }
+            shift[d] = s as i32;
         }
         Ok(EdgeRow {
             line,
@@ -722,6 +735,24 @@ mod tests {
         );
         let err = rows("source,target,weight\n0,1e3,1\n").unwrap_err();
         assert!(err.to_string().contains("not a vertex id `1e3`"), "{err}");
+    }
+
+    /// Found by fuzzing (apps/fuzz): a shift of `i32::MIN` reached the filtration, whose
+    /// negations and sums of shifts then overflowed.
+    #[test]
+    fn shifts_beyond_the_bound_are_refused_with_their_line() {
+        let err = rows("source,target,weight,shift_x,shift_y\n0,4,0,4,-2147483648\n").unwrap_err();
+        assert!(
+            err.to_string().contains(
+                "t.csv, line 2: shift -2147483648 in column `shift_y` is out of range (shifts \
+                 are integers from -1048576 to 1048576)"
+            ),
+            "{err}"
+        );
+        let ok = rows("source,target,weight,shift_x\n0,1,1,-1048576\n1,2,1,1048576\n").unwrap();
+        assert_eq!((ok[0].shift[0], ok[1].shift[0]), (-MAX_SHIFT, MAX_SHIFT));
+        let err = rows("source,target,weight,shift_x\n0,1,1,1048577\n").unwrap_err();
+        assert!(err.to_string().contains("line 2: shift 1048577"), "{err}");
     }
 
     #[test]
