@@ -37,6 +37,38 @@ impl std::fmt::Display for Fidelity {
     }
 }
 
+/// Time integration of the positions, the strain and the contact springs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Integrator {
+    /// Explicit Euler, first order: one velocity solve per step (the default).
+    #[default]
+    Euler,
+    /// Heun's predictor–corrector (explicit trapezoidal rule), second order: velocities at the
+    /// start of the step and at its Euler-predicted end, averaged; two solves per step.
+    Heun,
+    /// The midpoint predictor–corrector, second order: velocities at the start of the step
+    /// predict the midpoint, whose velocities take the whole step; two solves per step.
+    Midpoint,
+}
+
+impl Integrator {
+    /// Name as written in configs.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Integrator::Euler => "euler",
+            Integrator::Heun => "heun",
+            Integrator::Midpoint => "midpoint",
+        }
+    }
+}
+
+impl std::fmt::Display for Integrator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 /// Which Coulomb bound limits the tangential spring force.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum FrictionBound {
@@ -160,6 +192,10 @@ pub struct Config {
     /// `disp_max` does). Default on: as accurate as the reference simulator's explicit
     /// springs at 2–4× fewer steps (measured; apps/suspension/README.md).
     pub implicit_springs: bool,
+    /// Time integrator: `euler` (default; first order), or the second-order two-stage
+    /// `heun` and `midpoint` (two velocity solves per step; with `implicit_springs` the
+    /// springs follow the trapezoidal rule, apps/suspension/docs/model.md, time stepping).
+    pub integrator: Integrator,
     /// Verlet skin (a units).
     pub skin: f64,
     /// Frames per chunk file; a checkpoint is written at every chunk boundary.
@@ -216,6 +252,7 @@ impl Default for Config {
             tolerance: None,
             dt_stability: 0.5,
             implicit_springs: true,
+            integrator: Integrator::Euler,
             skin: 1.0,
             frames_per_chunk: 50,
             transient: 1.0,
@@ -333,9 +370,13 @@ impl Config {
     /// Parses a `run.toml`, which lists every key: a key missing there was not yet a key when
     /// the run started, so it takes the value that run had, not today's default
     /// (`implicit_springs`: false, the explicit springs of earlier versions;
-    /// `one_body_stresslet`: true, which earlier versions always added).
+    /// `one_body_stresslet`: true, which earlier versions always added; `integrator`:
+    /// `euler`, the only one there was).
     pub fn from_run_toml(text: &str) -> Result<Config, SimError> {
         let mut table = Self::table(text)?;
+        table
+            .entry("integrator")
+            .or_insert(toml::Value::String(Integrator::Euler.as_str().into()));
         table
             .entry("implicit_springs")
             .or_insert(toml::Value::Boolean(false));
@@ -477,6 +518,15 @@ impl Config {
                     "tolerance",
                     "is calibrated for the implicit springs; with the explicit springs give \
                      disp_max (and dt_stability) instead",
+                ));
+            }
+            if self.integrator != Integrator::Euler {
+                return Err(bad(
+                    "tolerance",
+                    format!(
+                        "is calibrated for the euler integrator; with {} give disp_max instead",
+                        self.integrator
+                    ),
                 ));
             }
         }
@@ -684,6 +734,38 @@ mod tests {
         assert!(!Config::from_run_toml(&old).unwrap().implicit_springs);
         // A scene file without the key takes the default.
         assert!(Config::from_toml_str(&old).unwrap().implicit_springs);
+    }
+
+    #[test]
+    fn the_integrator_is_written_and_a_run_toml_from_before_it_resumes_with_euler() {
+        let c = Config {
+            stress: Some(1.0),
+            integrator: Integrator::Heun,
+            ..Config::default()
+        };
+        let text = c.to_run_toml().unwrap();
+        assert!(text.contains("integrator = \"heun\""), "{text}");
+        assert_eq!(Config::from_run_toml(&text).unwrap(), c);
+        let old = run_toml_without(&c, "integrator");
+        assert_eq!(
+            Config::from_run_toml(&old).unwrap().integrator,
+            Integrator::Euler
+        );
+        let scene = Config::from_toml_str("stress = 1\nintegrator = \"midpoint\"\n").unwrap();
+        assert_eq!(scene.integrator, Integrator::Midpoint);
+        assert!(Config::from_toml_str("stress = 1\nintegrator = \"rk4\"\n").is_err());
+    }
+
+    #[test]
+    fn a_tolerance_is_refused_with_a_two_stage_integrator() {
+        let mut c = Config {
+            stress: Some(1.0),
+            integrator: Integrator::Midpoint,
+            ..Config::default()
+        };
+        c.set_tolerance(3e-3);
+        let e = c.validate().unwrap_err().to_string();
+        assert!(e.contains("tolerance") && e.contains("midpoint"), "{e}");
     }
 
     #[test]

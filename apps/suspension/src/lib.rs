@@ -72,7 +72,7 @@ pub mod sparse_hydro;
 pub mod sparse_solve;
 pub mod validate;
 
-pub use config::{Config, Control, Fidelity, FrameFormat, FrictionBound};
+pub use config::{Config, Control, Fidelity, FrameFormat, FrictionBound, Integrator};
 pub use error::SimError;
 pub use frame::{Frame, Interaction, InteractionKind};
 pub use run::{

@@ -5,7 +5,9 @@ use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use suspension::sparse_hydro::SolverMethod;
-use suspension::{Config, Fidelity, FrameFormat, FrictionBound, RunOutcome, RunSummary};
+use suspension::{
+    Config, Fidelity, FrameFormat, FrictionBound, Integrator, RunOutcome, RunSummary,
+};
 
 /// Prints a line to stdout, ignoring a closed pipe (`suspension run … | head -1`): the
 /// run's results are its files, so a reader that stopped listening must not end it.
@@ -159,6 +161,10 @@ struct RunArgs {
     /// linearised backward Euler, with no spring stability bound on the step).
     #[arg(long = "explicit-springs")]
     explicit_springs: bool,
+    /// Time integrator: euler (first order, default), heun or midpoint (second order, two
+    /// velocity solves per step).
+    #[arg(long, value_enum)]
+    integrator: Option<Integrator>,
     /// Frames per chunk file (a checkpoint at each chunk).
     #[arg(long = "frames-per-chunk")]
     frames_per_chunk: Option<usize>,
@@ -256,6 +262,9 @@ fn build_config(a: &RunArgs) -> Result<Config> {
     }
     if a.explicit_springs {
         c.implicit_springs = false;
+    }
+    if let Some(v) = a.integrator {
+        c.integrator = v;
     }
     if let Some(v) = a.frames_per_chunk {
         c.frames_per_chunk = v;
