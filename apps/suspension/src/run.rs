@@ -636,13 +636,14 @@ fn drive<S: Space>(
         }
         let target = (frames as f64 * every).min(end);
         let dt = sim.choose_dt();
-        sim.advance(dt, Some(target));
+        sim.step(dt, Some(target))?;
         let jammed = watch
             .as_mut()
             .is_some_and(|w| w.observe(sim.step, sim.time, sim.strain));
         if boundary {
-            // After the advance: the state is the start of the next step, and the solver's
-            // guesses are this step's solutions, exactly as the uninterrupted run has them.
+            // After the step: the state is the start of the next step, and the solver's
+            // guesses are this step's (last stage's) solutions, exactly as the uninterrupted
+            // run has them.
             checkpoint(
                 &sim,
                 dir,

@@ -4,7 +4,9 @@
 //! Inertialess motion: `R (U − U∞) = F_C + γ̇ F_E`. The velocity is split `q = q0 + γ̇ q1`
 //! where `q0` answers the springs and `q1` the imposed flow; the stress is then affine in γ̇,
 //! `σ = Σ0 + γ̇ Σ1`, and stress control picks `γ̇ = (σ̃ − Σ0_xy)/Σ1_xy` every step.
-//! Time stepping is explicit Euler with `dt` from the largest non-affine displacement.
+//! Time stepping: `dt` from the largest non-affine displacement; explicit Euler (first order)
+//! or a two-stage predictor–corrector, Heun or midpoint (second order), chosen by
+//! `integrator` ([`Simulation::step`]).
 //!
 //! Fidelity levels: at `drag` the solve sees one-body drag and the contact dashpots only
 //! ([`DragSolver`]). At `normal` and `full` every pair with reduced gap `0 ≤ ξ < ξ_max` also
@@ -12,7 +14,7 @@
 //! lubrication tensor structure (apps/suspension/docs/model.md), and the sparse solver of
 //! [`crate::sparse_hydro`] factorises the matrix once per step for both right-hand sides.
 
-use crate::config::{Config, Control, Fidelity};
+use crate::config::{Config, Control, Fidelity, Integrator};
 use crate::contact::{relative_velocity, Contact, ContactLaw, ContactMemory};
 use crate::error::SimError;
 use crate::frame::{Frame, Interaction, InteractionKind};
@@ -116,6 +118,54 @@ fn strain_unit() -> Matrix3<f64> {
     e
 }
 
+/// The fraction of the step over which a stage of a two-stage step makes the springs
+/// implicit: each spring acts as a dashpot `k ā θ Δt`. With θ = 1/2 a linear spring is
+/// integrated by the trapezoidal rule (second order, stable at any step), whatever the first
+/// stage did ([`Simulation::step`]).
+pub const STAGE_SPRING_FRACTION: f64 = 0.5;
+
+/// A two-stage explicit Runge–Kutta scheme: the second stage is evaluated at
+/// `x + c Δt U₀`, the step is `Δt (b₁ U₀ + b₂ U₁)`.
+#[derive(Clone, Copy, Debug)]
+struct Tableau {
+    c: f64,
+    b1: f64,
+    b2: f64,
+}
+
+impl Tableau {
+    const HEUN: Tableau = Tableau {
+        c: 1.0,
+        b1: 0.5,
+        b2: 0.5,
+    };
+    const MIDPOINT: Tableau = Tableau {
+        c: 0.5,
+        b1: 0.0,
+        b2: 1.0,
+    };
+}
+
+/// What the second stage of a two-stage step evaluates with: its springs are implicit over
+/// `dashpot` (a dashpot `k ā · dashpot`), and their forces are taken back by `back` along the
+/// first stage's relative velocities (`k ā · back · v₀` off each spring force).
+struct SecondStage<'a, S: Space> {
+    /// The step being taken (recorded as the evaluation's `spring_dt`).
+    step: f64,
+    dashpot: f64,
+    back: f64,
+    velocity: &'a [Gen<S>],
+    rate: f64,
+}
+
+/// A contact of the first stage as the stretches advance from it: its tangential stretch
+/// (zero unless frictional) and tangential relative velocity, in its own geometry.
+struct FirstStage<S: Space> {
+    pair: (usize, usize),
+    stretch: S::Vector,
+    sliding_velocity: S::Vector,
+}
+
 enum Near<S: Space> {
     Contact(Contact<S>),
     Gap(GapPair<S>),
@@ -151,6 +201,8 @@ pub struct StepState<S: Space> {
     /// explicit Euler step must stay below ~2 over it.
     pub relax_rate: f64,
     /// The step over which the springs were made implicit in this evaluation (0: explicit).
+    /// Their dashpots are `k ā` times this with euler, times [`STAGE_SPRING_FRACTION`] of it
+    /// with the two-stage integrators.
     pub spring_dt: f64,
 }
 
@@ -239,8 +291,8 @@ pub struct Simulation<S: Space> {
     pos3: Vec<[f64; 3]>,
 }
 
-/// The tensor pairs of a `normal`/`full` step: each contact's dashpot, with the dashpots that
-/// make its springs implicit over `spring_dt` added (in contact order; its effective normal
+/// The tensor pairs of a `normal`/`full` step: each contact's dashpot, with the dashpots
+/// `k ā spring_dt` that make its springs implicit added (in contact order; its effective normal
 /// and tangential coefficients `X^A_11`, `Y^A_11` are written back into the contact for the
 /// frame's normal force and the stability bound), then each gap's lubrication (in gap order).
 pub fn tensor_pairs<S: Space>(
@@ -460,6 +512,11 @@ impl<S: Space> Simulation<S> {
 
     /// Evaluates the current configuration: contacts, velocities, stress and shear rate.
     pub fn compute(&mut self) -> Result<(), SimError> {
+        self.evaluate(None)
+    }
+
+    /// [`Simulation::compute`], or the second stage of a two-stage step.
+    fn evaluate(&mut self, stage: Option<SecondStage<'_, S>>) -> Result<(), SimError> {
         let clock = std::time::Instant::now();
         let bx = self.sheared_box();
         for (p, x) in self.pos3.iter_mut().zip(&self.positions) {
@@ -521,11 +578,14 @@ impl<S: Space> Simulation<S> {
                 )))
             })
             .collect();
-        // The step the springs are implicit over (0: explicit).
-        let spring_dt = if self.config.implicit_springs {
-            self.spring_dt
-        } else {
-            0.0
+        // The step the springs are implicit over (0: explicit), and the time of the dashpot
+        // `k ā · dashpot` that makes them so: the whole step with euler, a fraction of it in
+        // the stages of the two-stage integrators.
+        let implicit = self.config.implicit_springs;
+        let (spring_dt, dashpot) = match &stage {
+            _ if !implicit => (0.0, 0.0),
+            None => (self.spring_dt, self.spring_dt * self.stage_fraction()),
+            Some(s) => (s.step, s.dashpot),
         };
         let mut contacts: Vec<Contact<S>> = Vec::with_capacity(near.len());
         let mut gaps: Vec<GapPair<S>> = Vec::new();
@@ -533,6 +593,19 @@ impl<S: Space> Simulation<S> {
             match p {
                 Near::Contact(c) => contacts.push(c),
                 Near::Gap(g) => gaps.push(g),
+            }
+        }
+        if let Some(s) = stage.as_ref().filter(|s| s.back > 0.0) {
+            // The springs as they were `back` earlier along the first stage's motion (the
+            // evaluated stretch itself is kept: the memory update starts from it).
+            for c in contacts.iter_mut() {
+                let v = relative_velocity::<S>(c.n, c.ai, c.aj, &s.velocity[c.i], &s.velocity[c.j])
+                    + c.affine * s.rate;
+                let (gn, gt) = law.spring_dashpots(c, s.back);
+                c.fn_spring += gn * S::dot(c.n, v);
+                if gt > 0.0 {
+                    c.ft_spring -= c.tangential(v) * gt;
+                }
             }
         }
 
@@ -550,7 +623,7 @@ impl<S: Space> Simulation<S> {
         let tensor = match lub {
             None => {
                 for c in contacts.iter_mut() {
-                    let (gn, gt) = law.spring_dashpots(c, spring_dt);
+                    let (gn, gt) = law.spring_dashpots(c, dashpot);
                     c.gamma_n += gn;
                     c.gamma_t += gt;
                 }
@@ -591,7 +664,7 @@ impl<S: Space> Simulation<S> {
                 Vec::new()
             }
             Some(l) => {
-                let tensor = tensor_pairs(&l, &mut contacts, &gaps, &law, spring_dt);
+                let tensor = tensor_pairs(&l, &mut contacts, &gaps, &law, dashpot);
                 let t1 = clock.elapsed().as_secs_f64();
                 self.solver.prepare(&HydroProblem {
                     radii: &self.radii,
@@ -717,12 +790,12 @@ impl<S: Space> Simulation<S> {
         dt
     }
 
-    /// Advances by `dt` with the velocities last computed. When `land_on` is given and the
-    /// strain would pass it, the step is shortened to end exactly there.
+    /// Advances by `dt` with the velocities last computed (an explicit Euler step, whatever
+    /// `integrator` says: [`Simulation::step`] takes the configured one). When `land_on` is
+    /// given and the strain would pass it, the step is shortened to end exactly there.
     pub fn advance(&mut self, mut dt: f64, land_on: Option<f64>) {
         if self.config.implicit_springs {
-            let next = self.displacement_dt();
-            self.spring_dt = if next.is_finite() { next } else { dt };
+            self.spring_dt = self.next_spring_dt(dt);
         }
         let rate = self.state.rate;
         let mut new_strain = self.strain + rate * dt;
@@ -732,6 +805,63 @@ impl<S: Space> Simulation<S> {
                 new_strain = target;
             }
         }
+        self.euler_move(dt, new_strain);
+        self.step += 1;
+    }
+
+    /// One step of `dt` by the configured integrator, from the state last computed (as
+    /// [`Simulation::advance`] for `euler`). The two-stage integrators evaluate once more
+    /// inside the step, which can fail (as [`Simulation::compute`]); the simulation is then
+    /// left mid-step and is not to be continued. Afterwards [`Simulation::state`] holds the
+    /// last evaluation, which for a two-stage step is its second stage, not the new state.
+    ///
+    /// A two-stage step: the first stage is the evaluation at the start `x₀` (velocities
+    /// `U₀`, rate `γ̇₀`), the second at `x₀ + c Δt U₀` (`U₁`, `γ̇₁`), and the step is
+    /// `x₁ = x₀ + Δt (b₁ U₀ + b₂ U₁)` — Heun `c = 1, b = (½, ½)`, midpoint `c = ½, b = (0, 1)`.
+    /// The strain advances by `Δt (b₁ γ̇₀ + b₂ γ̇₁)`, so `σ̃ Δt / Δγ` is the step's viscosity,
+    /// and the tangential stretches by the same combination of the relative velocities
+    /// (projected and capped on the Coulomb cone at the next evaluation, as with euler).
+    /// With implicit springs each stage adds the dashpots `k ā θ h` (θ =
+    /// [`STAGE_SPRING_FRACTION`], h the predicted step in the first stage, `Δt` in the
+    /// second), and the second stage takes its spring forces back by `k ā β v₀` with
+    /// `β = θ Δt + (b₁/b₂) θ h`: the combination that keeps the step second order and turns
+    /// into the trapezoidal rule for a linear spring (`tests/integrators.rs`).
+    pub fn step(&mut self, dt: f64, land_on: Option<f64>) -> Result<(), SimError> {
+        match self.config.integrator {
+            Integrator::Euler => {
+                self.advance(dt, land_on);
+                Ok(())
+            }
+            Integrator::Heun => self.two_stage(dt, land_on, Tableau::HEUN),
+            Integrator::Midpoint => self.two_stage(dt, land_on, Tableau::MIDPOINT),
+        }
+    }
+
+    /// The fraction of the predicted step over which the first evaluation of a step makes the
+    /// springs implicit.
+    fn stage_fraction(&self) -> f64 {
+        match self.config.integrator {
+            Integrator::Euler => 1.0,
+            Integrator::Heun | Integrator::Midpoint => STAGE_SPRING_FRACTION,
+        }
+    }
+
+    /// The step the next evaluation makes the springs implicit over: the displacement-limited
+    /// step of the state last computed (`dt` when nothing moves).
+    fn next_spring_dt(&self, dt: f64) -> f64 {
+        let next = self.displacement_dt();
+        if next.is_finite() {
+            next
+        } else {
+            dt
+        }
+    }
+
+    /// Moves by `dt` with the velocities and rate last computed: stretches of the frictional
+    /// contacts, positions, orientations, the neighbour list's displacements, time; the strain
+    /// becomes `new_strain` (`strain + γ̇ dt`, or where a step lands).
+    fn euler_move(&mut self, dt: f64, new_strain: f64) {
+        let rate = self.state.rate;
         let ly = self.box0.lengths()[1];
         let st = &self.state;
         // Tangential stretches of frictional contacts grow by the sliding displacement.
@@ -761,7 +891,130 @@ impl<S: Space> Simulation<S> {
         self.neighbors
             .record(st.velocity.iter().map(|g| S::to3(g.v * dt)), rate * dt);
         self.time += dt;
+    }
+
+    /// A two-stage step (see [`Simulation::step`]).
+    fn two_stage(
+        &mut self,
+        mut dt: f64,
+        land_on: Option<f64>,
+        tab: Tableau,
+    ) -> Result<(), SimError> {
+        let implicit = self.config.implicit_springs;
+        let x0 = self.positions.clone();
+        let o0 = self.orientations.clone();
+        let (g0, t0) = (self.strain, self.time);
+        let u0 = self.state.velocity.clone();
+        let r0 = self.state.rate;
+        let first: Vec<FirstStage<S>> = self
+            .state
+            .contacts
+            .iter()
+            .map(|c| {
+                let v = relative_velocity::<S>(c.n, c.ai, c.aj, &u0[c.i], &u0[c.j]) + c.affine * r0;
+                FirstStage {
+                    pair: (c.i, c.j),
+                    stretch: if c.frictional { c.stretch } else { S::zero() },
+                    sliding_velocity: c.tangential(v),
+                }
+            })
+            .collect();
+        // The first stage's springs were implicit over this fraction of the predicted step.
+        let first_dashpot = self.state.spring_dt * STAGE_SPRING_FRACTION;
+        // Aim at `land_on` with the first stage's rate; the end is adjusted below.
+        let mut aimed = false;
+        if let Some(target) = land_on {
+            if r0 > 0.0 && g0 < target && g0 + r0 * dt >= target {
+                dt = (target - g0) / r0;
+                aimed = true;
+            }
+        }
+        // Predictor: an Euler move to the second stage's point.
+        let offset = tab.c * dt;
+        let stage_strain = g0 + r0 * offset;
+        self.euler_move(offset, stage_strain);
+        let (dashpot, back) = if implicit {
+            let d = STAGE_SPRING_FRACTION * dt;
+            (d, d + tab.b1 / tab.b2 * first_dashpot)
+        } else {
+            (0.0, 0.0)
+        };
+        self.evaluate(Some(SecondStage {
+            step: dt,
+            dashpot,
+            back,
+            velocity: &u0,
+            rate: r0,
+        }))?;
+        // Corrector: from the start, with the combined rate and velocities.
+        let r1 = self.state.rate;
+        let rate = tab.b1 * r0 + tab.b2 * r1;
+        let mut end_strain = g0 + rate * dt;
+        if let Some(target) = land_on {
+            // Land exactly: the combined rate differs from the first stage's by O(Δt), so the
+            // step changes by a small fraction (never lengthened by more than a quarter).
+            if rate > 0.0 && g0 < target {
+                let need = (target - g0) / rate;
+                if need <= dt || (aimed && need <= 1.25 * dt) {
+                    dt = need;
+                    end_strain = target;
+                }
+            }
+        }
+        let ly = self.box0.lengths()[1];
+        let st = &self.state;
+        let u1 = &st.velocity;
+        // Stretches of the second stage's frictional contacts: from the start of the step by
+        // the combined tangential velocities, each stage's in its own geometry (re-projected
+        // and capped at the next evaluation). A contact that was not there at the start
+        // takes the first stage's velocities in the second stage's geometry.
+        self.memory.clear();
+        for c in st.contacts.iter().filter(|c| c.frictional) {
+            let (start, v0) = match first.binary_search_by(|f| f.pair.cmp(&(c.i, c.j))) {
+                Ok(k) => (first[k].stretch, first[k].sliding_velocity),
+                Err(_) => {
+                    let v =
+                        relative_velocity::<S>(c.n, c.ai, c.aj, &u0[c.i], &u0[c.j]) + c.affine * r0;
+                    (S::zero(), c.tangential(v))
+                }
+            };
+            let v1 = relative_velocity::<S>(c.n, c.ai, c.aj, &u1[c.i], &u1[c.j]) + c.affine * r1;
+            self.memory.push(ContactMemory {
+                i: c.i as u32,
+                j: c.j as u32,
+                stretch: start + (v0 * tab.b1 + c.tangential(v1) * tab.b2) * dt,
+            });
+        }
+        self.strain = end_strain;
+        let bx = self.sheared_box();
+        let ex = S::ex();
+        let vort = S::vorticity_unit();
+        for k in 0..self.positions.len() {
+            let x = x0[k];
+            let y = S::comp(x, 1);
+            // The second stage's point unwrapped (its image velocity is the one it had there).
+            let y1 = y + offset * S::comp(u0[k].v, 1);
+            let a0 = ex * (r0 * (y - 0.5 * ly)) + u0[k].v;
+            let a1 = ex * (r1 * (y1 - 0.5 * ly)) + u1[k].v;
+            let u = a0 * tab.b1 + a1 * tab.b2;
+            let moved = S::to3(x + u * dt);
+            self.positions[k] = S::from3(bx.wrap(moved).0);
+            let w = (vort * r0 + u0[k].w) * tab.b1 + (vort * r1 + u1[k].w) * tab.b2;
+            self.orientations[k] = S::rotate(o0[k], w, dt);
+        }
+        // The neighbour list already holds the predictor's displacement.
+        self.neighbors.record(
+            u0.iter()
+                .zip(u1)
+                .map(|(a, b)| S::to3(a.v * (tab.b1 * dt - offset) + b.v * (tab.b2 * dt))),
+            end_strain - stage_strain,
+        );
+        self.time = t0 + dt;
+        if implicit {
+            self.spring_dt = self.next_spring_dt(dt);
+        }
         self.step += 1;
+        Ok(())
     }
 
     /// The frame of the state last computed.
