@@ -11,7 +11,7 @@ use suspension::output::RHEOLOGY_FILE;
 use suspension::space::{Gen, Space};
 use suspension::sparse_hydro::{SolverMethod, SparseSolver};
 use suspension::{
-    frames_io, Config, Dim2, Dim3, Fidelity, InteractionKind, RunOptions, Simulation,
+    frames_io, Config, Dim2, Dim3, Fidelity, Integrator, InteractionKind, RunOptions, Simulation,
 };
 
 fn cfg(dim: usize, n: usize, phi: f64, stress: f64, fidelity: Fidelity) -> Config {
@@ -383,18 +383,25 @@ fn frames_list_the_lubricating_gaps_within_xi_max() {
 #[test]
 fn resume_after_a_kill_is_bit_identical_at_full() {
     // The lagged solver carries a factor from step to step that no checkpoint stores: it
-    // must drop it at every checkpoint for the resumed run to match.
-    for solver in [SolverMethod::Cholesky, SolverMethod::Lagged] {
+    // must drop it at every checkpoint for the resumed run to match; a Heun step solves twice
+    // with it.
+    for (solver, integrator) in [
+        (SolverMethod::Cholesky, Integrator::Euler),
+        (SolverMethod::Lagged, Integrator::Euler),
+        (SolverMethod::Lagged, Integrator::Heun),
+    ] {
         let c = Config {
             strain: 0.04,
             frame_every: 0.005,
             frames_per_chunk: 2,
             solver,
+            integrator,
             ..cfg(2, 40, 0.78, 10.0, Fidelity::Full)
         };
-        let full = tmp(&format!("resume-full-{}", solver.as_str()));
+        let name = format!("{}-{integrator}", solver.as_str());
+        let full = tmp(&format!("resume-full-{name}"));
         let summary = suspension::run(&c, &full, false).unwrap();
-        let d = tmp(&format!("resume-killed-{}", solver.as_str()));
+        let d = tmp(&format!("resume-killed-{name}"));
         let opts = RunOptions {
             progress: false,
             stop_after_steps: Some(summary.steps / 2 + 3),
@@ -408,7 +415,7 @@ fn resume_after_a_kill_is_bit_identical_at_full() {
         assert_eq!(
             fs::read(full.join(RHEOLOGY_FILE)).unwrap(),
             fs::read(d.join(RHEOLOGY_FILE)).unwrap(),
-            "{solver:?}"
+            "{name}"
         );
         assert_eq!(frames(&full), frames(&d));
         fs::remove_dir_all(&d).unwrap();

@@ -314,6 +314,19 @@ fn resume_after_a_kill_reproduces_the_uninterrupted_run_bit_for_bit() {
         },
         "implicit",
     );
+    // A two-stage step ends on its second stage's solutions, the next step's guesses.
+    for integrator in [
+        suspension::Integrator::Heun,
+        suspension::Integrator::Midpoint,
+    ] {
+        resume_reproduces(
+            Config {
+                integrator,
+                ..small_run()
+            },
+            integrator.as_str(),
+        );
+    }
 }
 
 fn resume_reproduces(c: Config, name: &str) {
