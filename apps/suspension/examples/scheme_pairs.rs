@@ -12,6 +12,9 @@
 //! - `tolerance`: the accuracy knob (`tolerance` 10⁻³ … 2·10⁻²) and the reference
 //!   simulator's scheme (explicit springs, step from `disp_max` = 10⁻³ alone), against the
 //!   same reference as `schemes`: what each tolerance delivers, and the bar it must meet.
+//! - `integrators`: the second-order two-stage integrators (`heun`, `midpoint`; implicit
+//!   springs) at growing `disp_max`, with the euler default and the reference simulator's
+//!   scheme, against the same reference as `schemes`.
 //! - `stiffness`: k_n halved and doubled against the default. A new stiffness starts from the
 //!   default's overlaps, far from its own, so give it a `SETTLE` to relax (0.1 strain leaves
 //!   part of the relaxation in the window, 0.3 less; the pairing weakens as it grows).
@@ -21,7 +24,7 @@
 //! 0.2 0.5 1 0`.
 
 use suspension::space::Space;
-use suspension::{Config, Dim2, Dim3, Simulation};
+use suspension::{Config, Dim2, Dim3, Integrator, Simulation};
 
 /// A row: its name and how it changes the default configuration.
 struct Row {
@@ -95,6 +98,75 @@ const TOLERANCES: [Row; 6] = [
     },
 ];
 
+/// The second-order integrators against the converged explicit scheme, with the euler default
+/// and the reference simulator's scheme for the accuracy and the cost to beat.
+const INTEGRATORS: [Row; 10] = [
+    Row {
+        name: "explicit, dt_stability 0.25",
+        apply: |c| {
+            c.implicit_springs = false;
+            c.dt_stability = 0.25;
+        },
+    },
+    Row {
+        name: "LF_DEM's scheme: explicit, disp_max 1e-3, no stability cap",
+        apply: |c| {
+            c.implicit_springs = false;
+            c.dt_stability = 1e12;
+        },
+    },
+    Row {
+        name: "euler, implicit, disp_max 1e-3 (default)",
+        apply: |_| {},
+    },
+    Row {
+        name: "heun, disp_max 1e-3",
+        apply: |c| c.integrator = Integrator::Heun,
+    },
+    Row {
+        name: "heun, disp_max 3e-3",
+        apply: |c| {
+            c.integrator = Integrator::Heun;
+            c.disp_max = 3e-3;
+        },
+    },
+    Row {
+        name: "heun, disp_max 1e-2",
+        apply: |c| {
+            c.integrator = Integrator::Heun;
+            c.disp_max = 1e-2;
+        },
+    },
+    Row {
+        name: "heun, disp_max 3e-2",
+        apply: |c| {
+            c.integrator = Integrator::Heun;
+            c.disp_max = 3e-2;
+        },
+    },
+    Row {
+        name: "midpoint, disp_max 3e-3",
+        apply: |c| {
+            c.integrator = Integrator::Midpoint;
+            c.disp_max = 3e-3;
+        },
+    },
+    Row {
+        name: "midpoint, disp_max 1e-2",
+        apply: |c| {
+            c.integrator = Integrator::Midpoint;
+            c.disp_max = 1e-2;
+        },
+    },
+    Row {
+        name: "midpoint, disp_max 3e-2",
+        apply: |c| {
+            c.integrator = Integrator::Midpoint;
+            c.disp_max = 3e-2;
+        },
+    },
+];
+
 const STIFFNESS: [Row; 3] = [
     Row {
         name: "k_n default",
@@ -116,6 +188,8 @@ struct Window {
     viscosity: f64,
     frictional: f64,
     steps: u64,
+    /// Evaluations (velocity solves of both right-hand sides): steps × stages.
+    evaluations: u64,
     seconds: f64,
     /// Why the row's step failed, if it did.
     failure: Option<String>,
@@ -123,13 +197,13 @@ struct Window {
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let usage =
-        "usage: scheme_pairs schemes|stiffness|tolerance DIM N PHI STRESS [WINDOWS] [WINDOW] \
-                 [SPACING] [TRANSIENT] [SEED] [SETTLE]";
+    let usage = "usage: scheme_pairs schemes|stiffness|tolerance|integrators DIM N PHI STRESS \
+                 [WINDOWS] [WINDOW] [SPACING] [TRANSIENT] [SEED] [SETTLE]";
     let rows: &[Row] = match args.first().map(String::as_str) {
         Some("schemes") if args.len() >= 5 => &SCHEMES,
         Some("stiffness") if args.len() >= 5 => &STIFFNESS,
         Some("tolerance") if args.len() >= 5 => &TOLERANCES,
+        Some("integrators") if args.len() >= 5 => &INTEGRATORS,
         _ => {
             eprintln!("{usage}");
             std::process::exit(2);
@@ -212,7 +286,7 @@ fn compare<S: Space>(config: &Config, rows: &[Row], plan: &Plan) {
         shear(&mut base, start + plan.spacing);
     }
     println!(
-        "\nrow | mean η_r | mean frictional fraction | steps/strain | s/strain | \
+        "\nrow | mean η_r | mean frictional fraction | steps/strain | solves/strain | s/strain | \
          paired η_r difference vs the first row: mean ± s.e. | median"
     );
     let reference = &table[0];
@@ -237,11 +311,12 @@ fn compare<S: Space>(config: &Config, rows: &[Row], plan: &Plan) {
             0.5 * (sorted[k - 1] + sorted[k])
         };
         println!(
-            "{} | {:.1} | {:.3} | {:.0} | {:.1} | {:+.2} % ± {:.2} % | {:+.2} %",
+            "{} | {:.1} | {:.3} | {:.0} | {:.0} | {:.1} | {:+.2} % ± {:.2} % | {:+.2} %",
             row.name,
             mean(&|m| m.viscosity),
             mean(&|m| m.frictional),
             mean(&|m| m.steps as f64) / plan.window,
+            mean(&|m| m.evaluations as f64) / plan.window,
             mean(&|m| m.seconds) / plan.window,
             100.0 * dm,
             100.0 * se,
@@ -257,16 +332,22 @@ fn compare<S: Space>(config: &Config, rows: &[Row], plan: &Plan) {
 fn shear<S: Space>(sim: &mut Simulation<S>, end: f64) -> Window {
     let clock = std::time::Instant::now();
     let (g0, t0, s0) = (sim.strain, sim.time, sim.step);
+    let stages = match sim.config.integrator {
+        Integrator::Euler => 1,
+        Integrator::Heun | Integrator::Midpoint => 2,
+    };
+    let failed = |sim: &Simulation<S>, e: suspension::SimError| Window {
+        viscosity: f64::NAN,
+        frictional: f64::NAN,
+        steps: sim.step - s0,
+        evaluations: stages * (sim.step - s0),
+        seconds: clock.elapsed().as_secs_f64(),
+        failure: Some(e.to_string()),
+    };
     let mut frictional_time = 0.0;
     while sim.strain < end - 1e-12 {
         if let Err(e) = sim.compute() {
-            return Window {
-                viscosity: f64::NAN,
-                frictional: f64::NAN,
-                steps: sim.step - s0,
-                seconds: clock.elapsed().as_secs_f64(),
-                failure: Some(e.to_string()),
-            };
+            return failed(sim, e);
         }
         let contacts = sim.state.contacts.len();
         let fraction = if contacts == 0 {
@@ -276,7 +357,9 @@ fn shear<S: Space>(sim: &mut Simulation<S>, end: f64) -> Window {
         };
         let dt = sim.choose_dt();
         let before = sim.time;
-        sim.advance(dt, Some(end));
+        if let Err(e) = sim.step(dt, Some(end)) {
+            return failed(sim, e);
+        }
         frictional_time += fraction * (sim.time - before);
     }
     let elapsed = sim.time - t0;
@@ -284,6 +367,7 @@ fn shear<S: Space>(sim: &mut Simulation<S>, end: f64) -> Window {
         viscosity: sim.config.stress.unwrap_or(f64::NAN) * elapsed / (sim.strain - g0),
         frictional: frictional_time / elapsed.max(1e-300),
         steps: sim.step - s0,
+        evaluations: stages * (sim.step - s0),
         seconds: clock.elapsed().as_secs_f64(),
         failure: None,
     }
