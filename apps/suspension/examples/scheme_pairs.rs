@@ -345,7 +345,7 @@ fn compare<S: Space>(config: &Config, rows: &[Row], plan: &Plan) {
 /// Shears to strain `end`; η_r = σ̃ Δt / Δγ and the time-averaged frictional fraction of the
 /// contacts over the way.
 /// With `SCHEME_PAIRS_RECORD=FILE`, every finished window's measurements are appended to FILE
-/// (`W K viscosity frictional steps seconds` per row), and a rerun with the same arguments
+/// (`W K viscosity frictional steps seconds evaluations` per row), and a rerun with the same arguments
 /// and FILE skips the windows it holds: a comparison of hours survives a killed session.
 fn read_record(path: &std::path::Path) -> std::collections::HashMap<(usize, usize), Window> {
     let text = std::fs::read_to_string(path).unwrap_or_default();
@@ -360,11 +360,15 @@ fn read_record(path: &std::path::Path) -> std::collections::HashMap<(usize, usiz
                     frictional: f.get(3)?.parse().ok()?,
                     steps: f.get(4)?.parse().ok()?,
                     seconds: f.get(5)?.parse().ok()?,
+                    // Records of one-stage rows written before the column: one per step.
+                    evaluations: f
+                        .get(6)
+                        .map_or(f.get(4)?.parse().ok(), |e| e.parse().ok())?,
                     failure: None,
                 },
             ))
         })();
-        if let (Some((key, w)), 6) = (parsed, f.len()) {
+        if let (Some((key, w)), 6 | 7) = (parsed, f.len()) {
             out.insert(key, w);
         }
     }
@@ -378,8 +382,8 @@ fn append_record(path: &std::path::Path, w: usize, table: &[Vec<Window>]) {
     for (k, windows) in table.iter().enumerate() {
         if let Some(m) = windows.last().filter(|m| m.failure.is_none()) {
             text += &format!(
-                "{w} {k} {} {} {} {}\n",
-                m.viscosity, m.frictional, m.steps, m.seconds
+                "{w} {k} {} {} {} {} {}\n",
+                m.viscosity, m.frictional, m.steps, m.seconds, m.evaluations
             );
         }
     }
