@@ -877,7 +877,8 @@ mod layout {
     /// The header of the page at `pos` (before `end`) and its length, read through a window
     /// that grows while the header does not fit it.
     fn read_head(file: &mut File, pos: u64, end: u64) -> Result<(PageHead, u64), String> {
-        let mut window = 1u64 << 16;
+        // Headers are tens of bytes (more with statistics): start small.
+        let mut window = 256u64;
         loop {
             let n = window.min(end - pos);
             let mut buf = Vec::new();
@@ -1103,6 +1104,35 @@ mod layout {
                 })
                 .collect();
             b.set_row_groups(groups).build()
+        }
+
+        /// A page header longer than the first window (large statistics) is read whole.
+        #[test]
+        fn a_long_page_header_is_read_through_a_growing_window() {
+            let mut head = vec![
+                0x15, 0x00, 0x15, 0x08, 0x15, 0x08, 0x2c, 0x15, 0x02, 0x15, 0x00,
+            ];
+            head.extend([0x15, 0x00, 0x15, 0x00, 0x1c, 0x18, 0xe8, 0x07]); // stats: 1000 bytes
+            head.extend([b'x'; 1000]);
+            head.extend([0x00, 0x00, 0x00]);
+            let mut bytes = head.clone();
+            bytes.extend([1, 2, 3, 4]);
+            let tmp = tempfile::tempdir().unwrap();
+            let path = tmp.path().join("page");
+            std::fs::write(&path, &bytes).unwrap();
+            let mut file = File::open(&path).unwrap();
+            let (h, len) = super::read_head(&mut file, 0, bytes.len() as u64)
+                .ok()
+                .unwrap();
+            assert_eq!(len as usize, head.len());
+            assert_eq!(
+                (h.kind, h.uncompressed, h.compressed),
+                (Some(0), Some(4), Some(4))
+            );
+            assert_eq!((h.values, h.encoding), (Some(1), Some(0)));
+            // Cut inside the statistics: the header runs past the chunk.
+            let e = super::read_head(&mut file, 0, 500).err().unwrap();
+            assert!(e.contains("runs past its column chunk"), "{e}");
         }
 
         /// Found by fuzzing (apps/fuzz): a negative column size made the decoder panic
