@@ -24,8 +24,9 @@
 //! | `paired-windows-csv` | `study::paired::read_rows` | paired-windows.csv |
 //!
 //! Not covered: the Python package's inputs (numpy arrays, typed by the bindings, not bytes),
-//! command-line arguments (clap), and the study's Slurm markers and `squeue` output, read by
-//! whitespace splits that cannot fail.
+//! command-line arguments (clap), the study's Slurm markers and `squeue` output (read by
+//! whitespace splits that cannot fail), and serde's `Deserialize` of the library's types,
+//! which no file format of the workspace uses.
 //!
 //! # How an input is judged
 //! Each input is saved to `FINDINGS/inflight-TARGET.bin` (so that an abort leaves it behind),
@@ -48,7 +49,7 @@ use rand_chacha::ChaCha8Rng;
 use std::cell::RefCell;
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::os::unix::fs::FileExt;
+use std::io::{Seek, SeekFrom, Write};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, Once};
@@ -360,11 +361,12 @@ impl<'a> Runner<'a> {
 
     /// Runs the target on one input: saved first, then parsed under measurement.
     pub fn execute(&self, input: &[u8]) -> Execution {
-        // Saved where an abort leaves it (page cache: one write, no sync).
-        let _ = self
-            .inflight
+        // Saved where an abort leaves it (page cache: a write, no sync).
+        let mut file = &self.inflight;
+        let _ = file
             .set_len(0)
-            .and_then(|_| self.inflight.write_all_at(input, 0));
+            .and_then(|_| file.seek(SeekFrom::Start(0)))
+            .and_then(|_| file.write_all(input));
         execute_in(
             self.target,
             input,
