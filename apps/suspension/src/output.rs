@@ -507,7 +507,7 @@ impl<S: Space> Checkpoint<S> {
         if r.at != body.len() {
             return Err(format!("{} unexpected trailing bytes", body.len() - r.at));
         }
-        Ok(Checkpoint {
+        let c = Checkpoint {
             config_hash,
             progress,
             step,
@@ -525,7 +525,76 @@ impl<S: Space> Checkpoint<S> {
             spring_dt,
             wall_seconds,
             block_start,
-        })
+        };
+        c.check_state()?;
+        Ok(c)
+    }
+
+    /// The values a run can be in: finite times and strains, a box of positive sides, positive
+    /// radii, particles in the primary cell, finite orientations, stretches and velocities. A
+    /// checkpoint is only ever written from such a state; the checksum guards against damage,
+    /// this against a file that was rewritten (or damaged where the checksum cannot tell).
+    fn check_state(&self) -> Result<(), String> {
+        let finite = |what: &str, x: f64| {
+            if x.is_finite() {
+                Ok(())
+            } else {
+                Err(format!("{what} is {x}: not a state a run can be in"))
+            }
+        };
+        finite("time", self.time)?;
+        finite("strain", self.strain)?;
+        finite("the implicit-spring step", self.spring_dt)?;
+        finite("the wall time", self.wall_seconds)?;
+        if let Some(b) = &self.block_start {
+            finite("the jamming watch's start time", b.time)?;
+            finite("the jamming watch's start strain", b.strain)?;
+        }
+        let l = self.box_lengths;
+        for (k, &x) in l[..S::DIM].iter().enumerate() {
+            if !(x.is_finite() && x > 0.0) {
+                return Err(format!("box length {k} is {x}: not a box"));
+            }
+        }
+        for (k, &a) in self.radii.iter().enumerate() {
+            if !(a.is_finite() && a > 0.0) {
+                return Err(format!("particle {k} has radius {a}"));
+            }
+        }
+        for (k, &p) in self.positions.iter().enumerate() {
+            let x = S::to3(p);
+            if (0..S::DIM).any(|d| !(x[d] >= 0.0 && x[d] <= l[d])) {
+                return Err(format!(
+                    "particle {k} at {x:?} is outside the box {:?}",
+                    &l[..S::DIM]
+                ));
+            }
+        }
+        for (k, &o) in self.orientations.iter().enumerate() {
+            if S::orientation_to4(o).iter().any(|x| !x.is_finite()) {
+                return Err(format!("particle {k} has a non-finite orientation"));
+            }
+        }
+        for (k, m) in self.memory.iter().enumerate() {
+            if S::to3(m.stretch).iter().any(|x| !x.is_finite()) {
+                return Err(format!(
+                    "contact {k} ({}, {}) has a non-finite stretch",
+                    m.i, m.j
+                ));
+            }
+        }
+        for (name, q) in [("q0", &self.q0), ("q1", &self.q1)] {
+            for (k, g) in q.iter().enumerate() {
+                if S::to3(g.v)
+                    .into_iter()
+                    .chain(S::ang_to3(g.w))
+                    .any(|x| !x.is_finite())
+                {
+                    return Err(format!("particle {k} has a non-finite velocity in {name}"));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Writes atomically to `DIR/checkpoint.bin`.
@@ -669,6 +738,34 @@ mod tests {
         assert!(Checkpoint::<Dim3>::from_bytes(b"hello world, not a checkpoint").is_err());
         let two = Checkpoint::<crate::space::Dim2>::from_bytes(&sample().to_bytes());
         assert!(two.unwrap_err().contains("3D"));
+    }
+
+    /// Found by fuzzing (apps/fuzz): a checkpoint with a valid checksum but a NaN strain made
+    /// `resume` panic on its first step ("finite strain on a valid box").
+    #[test]
+    fn checkpoints_of_states_no_run_can_be_in_are_refused() {
+        let refused = |edit: &dyn Fn(&mut Checkpoint<Dim3>)| {
+            let mut c = sample();
+            edit(&mut c);
+            Checkpoint::<Dim3>::from_bytes(&c.to_bytes()).unwrap_err()
+        };
+        let e = refused(&|c| c.strain = f64::NAN);
+        assert_eq!(e, "strain is NaN: not a state a run can be in");
+        let e = refused(&|c| c.time = f64::INFINITY);
+        assert!(e.starts_with("time is inf"), "{e}");
+        let e = refused(&|c| c.box_lengths[1] = 0.0);
+        assert_eq!(e, "box length 1 is 0: not a box");
+        let e = refused(&|c| c.radii[1] = -1.4);
+        assert_eq!(e, "particle 1 has radius -1.4");
+        let e = refused(&|c| c.positions[0] = Vector3::new(0.1, 1e300, 0.3));
+        assert!(
+            e.starts_with("particle 0 at [0.1, 1e300, 0.3] is outside the box"),
+            "{e}"
+        );
+        let e = refused(&|c| c.q1[1].w = Vector3::new(f64::NAN, 0.0, 0.0));
+        assert_eq!(e, "particle 1 has a non-finite velocity in q1");
+        let e = refused(&|c| c.memory[0].stretch = Vector3::new(0.0, f64::INFINITY, 0.0));
+        assert_eq!(e, "contact 0 (0, 1) has a non-finite stretch");
     }
 
     #[test]

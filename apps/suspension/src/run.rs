@@ -340,6 +340,21 @@ fn resume_dim<S: Space>(
             ),
         });
     }
+    // The box was made from run.toml's φ and the radii: a checkpoint whose box does not give
+    // that φ back is not this run's (or was damaged where the checksum cannot tell).
+    let volume: f64 = ck.box_lengths[..S::DIM].iter().product();
+    let phi = ck.radii.iter().map(|&a| S::measure(a)).sum::<f64>() / volume;
+    let same = (phi - config.phi).abs() <= 1e-9 * config.phi; // false for NaN too
+    if !same {
+        return Err(SimError::Checkpoint {
+            path: ckpt_path.display().to_string(),
+            message: format!(
+                "its radii fill its box {:?} to φ = {phi}, run.toml says φ = {}",
+                &ck.box_lengths[..S::DIM],
+                config.phi
+            ),
+        });
+    }
     frames_io::remove_chunks_from(frames_dir, ck.chunks as usize)
         .map_err(|e| SimError::Frames(e.to_string()))?;
     truncate_rheology(&dir.join(RHEOLOGY_FILE), ck.frames as usize)?;

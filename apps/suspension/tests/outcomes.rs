@@ -161,6 +161,44 @@ fn the_guards_stop_with_a_checkpoint_and_a_resume_continues_to_the_same_end() {
     }
 }
 
+/// Found by fuzzing (apps/fuzz): a checkpoint whose checksum is right but whose box is not
+/// the run's (here 10^299 times too wide) overflowed the cell grid of the first step. Values
+/// no run can be in are refused by the decoder, a box that does not give back run.toml's φ by
+/// `resume`, before anything is changed.
+#[test]
+fn a_checkpoint_that_is_not_this_runs_state_is_refused_before_a_step() {
+    use suspension::output::Checkpoint;
+    use suspension::space::Dim2;
+    let d = tmp("foreign-checkpoint");
+    let c = Config {
+        max_steps: Some(30),
+        ..flowing()
+    };
+    suspension::run(&c, &d, false).unwrap();
+    let rows_before = rows(&d);
+    let good = Checkpoint::<Dim2>::load(&d).unwrap().unwrap();
+    let mut wide = good.clone();
+    wide.box_lengths[0] *= 1e299;
+    wide.save(&d).unwrap();
+    let e = suspension::resume(&d, false).unwrap_err().to_string();
+    assert!(
+        e.contains("checkpoint.bin") && e.contains("run.toml says φ = 0.78"),
+        "{e}"
+    );
+    assert_eq!(rows(&d), rows_before, "nothing was truncated");
+    let mut nan = good.clone();
+    nan.strain = f64::NAN;
+    nan.save(&d).unwrap();
+    let e = suspension::resume(&d, false).unwrap_err().to_string();
+    assert!(e.contains("strain is NaN"), "{e}");
+    good.save(&d).unwrap();
+    assert_eq!(
+        suspension::resume(&d, false).unwrap().outcome,
+        RunOutcome::Finished
+    );
+    let _ = fs::remove_dir_all(&d);
+}
+
 #[test]
 fn no_frames_past_the_transient_average_to_nan_not_to_the_transient() {
     let d = tmp("transient");
