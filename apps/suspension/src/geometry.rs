@@ -34,15 +34,29 @@ impl Grid {
     fn build(bx: &PeriodicBox, pos: &[[f64; 3]], cutoff: f64) -> Option<Grid> {
         let l = bx.lengths();
         let dim = bx.dim();
+        let mut m = [1.0f64; 3];
+        for k in 0..dim {
+            m[k] = (l[k] / cutoff).floor();
+            if m[k] < 3.0 {
+                return None;
+            }
+        }
+        // Cells at least `cutoff` wide, but not many more than the particles: a dilute box
+        // would otherwise allocate for empty cells without bound. Wider cells find the same
+        // pairs (the search spans `cutoff`, and the pairs are sorted).
+        let most = 64.0 * pos.len() as f64 + 64.0;
+        let total: f64 = m[..dim].iter().product();
+        if total > most {
+            let scale = (most / total).powf(1.0 / dim as f64);
+            for x in &mut m[..dim] {
+                *x = (*x * scale).floor().max(3.0);
+            }
+        }
         let mut n = [1usize; 3];
         let mut w = [1.0; 3];
         for k in 0..dim {
-            let m = (l[k] / cutoff).floor();
-            if m < 3.0 {
-                return None;
-            }
-            n[k] = m as usize;
-            w[k] = l[k] / m;
+            n[k] = m[k] as usize;
+            w[k] = l[k] / m[k];
         }
         let cells = n[0] * n[1] * n[2];
         let mut count = vec![0usize; cells + 1];
@@ -300,6 +314,25 @@ mod tests {
             let b = brute_force_pairs(&bx, &pos, 3.0);
             assert_eq!(a, b, "trial {trial}");
         }
+    }
+
+    /// Found by fuzzing `resume` (apps/fuzz): a checkpoint's box of 1e300 overflowed the
+    /// cell count; a dilute box also allocated one cell per `cutoff` of side.
+    #[test]
+    fn a_huge_box_keeps_its_cell_grid_to_the_particles() {
+        let bx = PeriodicBox::new_2d(1e300, 1e300)
+            .unwrap()
+            .with_shear_offset(3e299)
+            .unwrap();
+        let pos = vec![[1.0, 1.0, 0.0], [2.0, 1.5, 0.0], [5e299, 5e299, 0.0]];
+        assert_eq!(cell_list_pairs(&bx, &pos, 2.0), vec![(0, 1)]);
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        // 80³ cells of the cutoff, capped to 50³ for 2000 particles: the same pairs.
+        let bx = PeriodicBox::new_3d(40.0, 40.0, 40.0).unwrap();
+        let pos = random_positions(&mut rng, bx.lengths(), 2000, 3);
+        let pairs = cell_list_pairs(&bx, &pos, 0.5);
+        assert!(!pairs.is_empty());
+        assert_eq!(pairs, brute_force_pairs(&bx, &pos, 0.5));
     }
 
     #[test]
