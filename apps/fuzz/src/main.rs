@@ -48,6 +48,9 @@ struct Cli {
     /// Run the (single) target once on this file and print the outcome.
     #[arg(long, value_name = "FILE")]
     replay: Option<PathBuf>,
+    /// Write the chosen targets' seeds to DIR (as TARGET-seed-K.bin) and exit.
+    #[arg(long, value_name = "DIR")]
+    write_seeds: Option<PathBuf>,
     /// List the targets and exit.
     #[arg(long)]
     list: bool,
@@ -108,6 +111,22 @@ fn main() {
         minimize: !cli.no_minimize,
         verbose: true,
     };
+    if let Some(dir) = &cli.write_seeds {
+        if let Err(e) = std::fs::create_dir_all(dir) {
+            eprintln!("fuzz-parsers: cannot create {}: {e}", dir.display());
+            std::process::exit(2);
+        }
+        for t in &chosen {
+            for (k, seed) in (t.seeds)().iter().enumerate() {
+                let path = dir.join(format!("{}-seed-{k}.bin", t.name));
+                if let Err(e) = std::fs::write(&path, seed) {
+                    eprintln!("fuzz-parsers: cannot write {}: {e}", path.display());
+                    std::process::exit(2);
+                }
+            }
+        }
+        return;
+    }
     if let Some(file) = &cli.replay {
         std::process::exit(replay(&chosen, &settings, file));
     }

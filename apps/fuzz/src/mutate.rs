@@ -7,6 +7,7 @@
 //! place (up to 64 copies, for inputs that grow), splice in a chunk of another seed, replace
 //! a decimal number by an extreme one (`1e308`, `NaN`, `inf`, `-1`, `18446744073709551615`,
 //! …), overwrite 1, 2, 4 or 8 bytes with a little-endian boundary integer or float bits,
+//! overwrite what looks like a binary float field (or a small count) with an extreme one,
 //! insert a token of the target's dictionary, and duplicate, delete or swap whole lines.
 
 use rand::seq::SliceRandom;
@@ -114,7 +115,9 @@ impl Mutator<'_> {
     }
 
     fn mutate(&self, d: &mut Vec<u8>, rng: &mut ChaCha8Rng) {
-        match rng.gen_range(0..14) {
+        match rng.gen_range(0..16) {
+            14 => float_field(d, rng),
+            15 => int_field(d, rng),
             0 => flip_bit(d, rng),
             1 => set_byte(d, rng),
             2 => insert_random(d, rng),
@@ -311,6 +314,53 @@ fn overwrite_binary(d: &mut [u8], rng: &mut ChaCha8Rng) {
         at
     };
     d[at..at + width].copy_from_slice(&v.to_le_bytes()[..width]);
+}
+
+/// Extreme floats for [`float_field`].
+const FLOATS: &[f64] = &[
+    f64::NAN,
+    f64::INFINITY,
+    f64::NEG_INFINITY,
+    0.0,
+    -0.0,
+    -1.0,
+    1e300,
+    -1e300,
+    5e-324,
+    f64::MAX,
+];
+
+/// Overwrites a little-endian `f64` field of a binary format with an extreme value: the field
+/// is found as 8 bytes, at any offset, that read as a float of everyday magnitude (or zero).
+fn float_field(d: &mut [u8], rng: &mut ChaCha8Rng) {
+    let found: Vec<usize> = (0..d.len().saturating_sub(7))
+        .filter(|&i| {
+            let x = f64::from_le_bytes(d[i..i + 8].try_into().expect("8 bytes")).abs();
+            x == 0.0 || (1e-9..1e9).contains(&x)
+        })
+        .collect();
+    if let Some(&i) = found.choose(rng) {
+        let v = FLOATS[rng.gen_range(0..FLOATS.len())];
+        d[i..i + 8].copy_from_slice(&v.to_le_bytes());
+    }
+}
+
+/// Overwrites a little-endian count (a `u32` or `u64` holding a small number, at any offset)
+/// with a boundary value.
+fn int_field(d: &mut [u8], rng: &mut ChaCha8Rng) {
+    let wide = rng.gen_bool(0.5);
+    let width = if wide { 8 } else { 4 };
+    let found: Vec<usize> = (0..d.len().saturating_sub(width - 1))
+        .filter(|&i| {
+            let mut b = [0u8; 8];
+            b[..width].copy_from_slice(&d[i..i + width]);
+            (1..1 << 20).contains(&u64::from_le_bytes(b))
+        })
+        .collect();
+    if let Some(&i) = found.choose(rng) {
+        let v = *BINARY.choose(rng).unwrap_or(&0);
+        d[i..i + width].copy_from_slice(&v.to_le_bytes()[..width]);
+    }
 }
 
 /// Byte ranges of the lines of `d`, newlines included.
