@@ -37,6 +37,12 @@
 //!
 //! Every file carries key–value metadata: `suspension.format` (`1`), `suspension.first_frame`,
 //! `suspension.frames`, `suspension.table`, and the units and force normalisation in words.
+//!
+//! # Damaged files
+//! Before the Parquet decoder reads a file, its layout is checked page header by page header
+//! (sizes, encodings, the dictionary before the pages that use it, rows the file can hold), so
+//! that a damaged or foreign file is an error naming the column and the byte, not a panic or
+//! a large allocation inside the decoder.
 
 use std::collections::BTreeSet;
 use std::fs::{self, File};

@@ -12,7 +12,9 @@
 //! `f64` strain), and a trailing `u64` FNV-1a checksum of everything before it (version 2
 //! lacks the block start: its first block after a resume is not judged; version 1 also lacks
 //! the two `f64`s before it and reads as an explicit run with no wall time recorded).
-//! Floats are stored as their bits, so a resumed run continues bit for bit.
+//! Floats are stored as their bits, so a resumed run continues bit for bit. A decoded
+//! checkpoint must also be a state a run can be in (finite values, positive box sides and
+//! radii, particles in the box): one that is not is refused with the field named.
 
 use crate::contact::ContactMemory;
 use crate::error::SimError;
