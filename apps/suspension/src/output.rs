@@ -544,6 +544,31 @@ impl<S: Space> Checkpoint<S> {
                 Err(format!("{what} is {x}: not a state a run can be in"))
             }
         };
+        // Counters: one step per frame at most (the first frame at step 0), one frame per chunk
+        // at least, and the jamming watch's block began at or before this step.
+        if self.step >= 1 << 62 {
+            return Err(format!("step count {} is beyond any run", self.step));
+        }
+        if self.frames > self.step + 1 {
+            return Err(format!(
+                "{} frames after {} steps: a run writes at most a frame per step",
+                self.frames, self.step
+            ));
+        }
+        if self.chunks > self.frames {
+            return Err(format!(
+                "{} chunks for {} frames: a chunk holds at least one frame",
+                self.chunks, self.frames
+            ));
+        }
+        if let Some(b) = &self.block_start {
+            if b.step > self.step {
+                return Err(format!(
+                    "the jamming watch's block starts at step {}, after the current step {}",
+                    b.step, self.step
+                ));
+            }
+        }
         finite("time", self.time)?;
         finite("strain", self.strain)?;
         finite("the implicit-spring step", self.spring_dt)?;
@@ -639,7 +664,7 @@ mod tests {
         Checkpoint {
             config_hash: 42,
             progress: Progress::Running,
-            step: 17,
+            step: 1017,
             time: 0.125,
             strain: 0.1 + 0.2,
             frames: 3,
@@ -768,6 +793,21 @@ mod tests {
         assert_eq!(e, "particle 1 has a non-finite velocity in q1");
         let e = refused(&|c| c.memory[0].stretch = Vector3::new(0.0, f64::INFINITY, 0.0));
         assert_eq!(e, "contact 0 (0, 1) has a non-finite stretch");
+        // Found by fuzzing too: a step count of u64::MAX overflowed on the first step.
+        let e = refused(&|c| c.step = u64::MAX);
+        assert_eq!(e, "step count 18446744073709551615 is beyond any run");
+        let e = refused(&|c| c.frames = 2000);
+        assert_eq!(
+            e,
+            "2000 frames after 1017 steps: a run writes at most a frame per step"
+        );
+        let e = refused(&|c| c.chunks = 4);
+        assert_eq!(e, "4 chunks for 3 frames: a chunk holds at least one frame");
+        let e = refused(&|c| c.step = 999);
+        assert_eq!(
+            e,
+            "the jamming watch's block starts at step 1000, after the current step 999"
+        );
     }
 
     #[test]
