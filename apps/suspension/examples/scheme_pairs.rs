@@ -64,7 +64,9 @@ const SCHEMES: [Row; 6] = [
 
 /// The accuracy knob against the converged explicit scheme, with the reference simulator's
 /// own scheme (explicit springs with the step set by `disp_max` = 10⁻³ alone, no stability cap)
-/// as the bar a tolerance must meet.
+/// as the bar a tolerance must meet. The implicit rows are the step bounds T/c of tolerances
+/// T = 10⁻³, 3·10⁻³, 10⁻², 2·10⁻² under a model with one constant per dimension (c = 2.3 in
+/// 2D, 0.8 in 3D), the steps of the committed tables that calibrated today's model.
 const TOLERANCES: [Row; 6] = [
     Row {
         name: "explicit, dt_stability 0.25",
@@ -81,22 +83,31 @@ const TOLERANCES: [Row; 6] = [
         },
     },
     Row {
-        name: "tolerance 1e-3",
-        apply: |c| c.set_tolerance(1e-3),
+        name: "implicit, disp_max 1e-3/c",
+        apply: |c| c.disp_max = 1e-3 / calibration_constant(c.dim),
     },
     Row {
-        name: "tolerance 3e-3",
-        apply: |c| c.set_tolerance(3e-3),
+        name: "implicit, disp_max 3e-3/c",
+        apply: |c| c.disp_max = 3e-3 / calibration_constant(c.dim),
     },
     Row {
-        name: "tolerance 1e-2",
-        apply: |c| c.set_tolerance(1e-2),
+        name: "implicit, disp_max 1e-2/c",
+        apply: |c| c.disp_max = 1e-2 / calibration_constant(c.dim),
     },
     Row {
-        name: "tolerance 2e-2",
-        apply: |c| c.set_tolerance(2e-2),
+        name: "implicit, disp_max 2e-2/c",
+        apply: |c| c.disp_max = 2e-2 / calibration_constant(c.dim),
     },
 ];
+
+/// The per-dimension constant of the tolerance rows' steps (see [`TOLERANCES`]).
+fn calibration_constant(dim: usize) -> f64 {
+    if dim == 2 {
+        2.3
+    } else {
+        0.8
+    }
+}
 
 /// The second-order integrators against the converged explicit scheme, with the euler default
 /// and the reference simulator's scheme for the accuracy and the cost to beat.

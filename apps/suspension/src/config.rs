@@ -264,25 +264,32 @@ impl Default for Config {
     }
 }
 
-/// The implicit scheme's relative error in the time-averaged η_r per unit `disp_max`, in 2D
-/// and in 3D: the scheme is first order, so the error grows in proportion to the step. Each is
-/// the largest measured over the states of its dimension by paired windows against the
-/// converged explicit scheme (apps/suspension/docs/tolerance).
-pub const ETA_ERROR_PER_DISP_MAX: [f64; 2] = [2.3, 0.8];
+/// The implicit scheme's relative error in the time-averaged η_r per unit `disp_max` at σ̃ = 1,
+/// in 2D and in 3D. The scheme is first order, so the error grows in proportion to the step;
+/// it also grows with the stress, as σ̃^[`ETA_ERROR_STRESS_EXPONENT`]. Fitted to paired windows
+/// against the converged explicit scheme at σ̃ = 1 and 10 in each dimension
+/// (apps/suspension/docs/tolerance).
+pub const ETA_ERROR_PER_DISP_MAX: [f64; 2] = [0.41, 0.8];
+
+/// How the error per unit step grows with the stress: at the same `disp_max`, σ̃ = 10 has
+/// about 6 times the error of σ̃ = 1, in 2D and in 3D alike.
+pub const ETA_ERROR_STRESS_EXPONENT: f64 = 0.8;
+
+/// The largest step bound a tolerance may set (2D, 3D): the largest at which the error was
+/// measured at σ̃ = 1. At low stress the model would allow larger steps than any measured.
+pub const TOLERANCE_DISP_MAX_CAP: [f64; 2] = [8.7e-3, 2.5e-2];
 
 /// The tolerances offered: below the smallest the step would be far below what has been
 /// measured; above the largest the first-order model has not been checked.
 pub const TOLERANCE_RANGE: (f64, f64) = (1e-4, 2e-2);
 
 /// The step bound `disp_max` expected to deliver a relative η_r error of `tolerance` in
-/// dimension `dim` ([`ETA_ERROR_PER_DISP_MAX`]).
-pub fn disp_max_for_tolerance(dim: usize, tolerance: f64) -> f64 {
-    let per_step = if dim == 2 {
-        ETA_ERROR_PER_DISP_MAX[0]
-    } else {
-        ETA_ERROR_PER_DISP_MAX[1]
-    };
-    tolerance / per_step
+/// dimension `dim` at the imposed stress `stress` ([`ETA_ERROR_PER_DISP_MAX`] times
+/// σ̃^[`ETA_ERROR_STRESS_EXPONENT`]), at most [`TOLERANCE_DISP_MAX_CAP`].
+pub fn disp_max_for_tolerance(dim: usize, stress: f64, tolerance: f64) -> f64 {
+    let k = usize::from(dim != 2);
+    let per_step = ETA_ERROR_PER_DISP_MAX[k] * stress.powf(ETA_ERROR_STRESS_EXPONENT);
+    (tolerance / per_step).min(TOLERANCE_DISP_MAX_CAP[k])
 }
 
 /// Largest φ for which the initial configuration is guaranteed (2D, 3D).
@@ -361,10 +368,13 @@ impl Config {
     }
 
     /// Asks for a relative η_r error of `tolerance`: sets `disp_max` by the error model of
-    /// this dimension (set `dim` first).
+    /// this dimension and stress (set `dim` and `stress` first; under rate control, where the
+    /// stress is not known beforehand, `validate` refuses a tolerance).
     pub fn set_tolerance(&mut self, tolerance: f64) {
         self.tolerance = Some(tolerance);
-        self.disp_max = disp_max_for_tolerance(self.dim, tolerance);
+        if let Some(stress) = self.stress {
+            self.disp_max = disp_max_for_tolerance(self.dim, stress, tolerance);
+        }
     }
 
     /// Parses a `run.toml`, which lists every key: a key missing there was not yet a key when
@@ -501,7 +511,14 @@ impl Config {
                     format!("must be in [{lo}, {hi}] (a relative error of η_r), got {t}"),
                 ));
             }
-            let derived = disp_max_for_tolerance(self.dim, t);
+            let Some(stress) = self.stress else {
+                return Err(bad(
+                    "tolerance",
+                    "is calibrated under stress control (the error grows with the stress); \
+                     under rate control give disp_max",
+                ));
+            };
+            let derived = disp_max_for_tolerance(self.dim, stress, t);
             if (self.disp_max - derived).abs() > 1e-9 * derived {
                 return Err(bad(
                     "tolerance",
@@ -633,6 +650,35 @@ mod tests {
                 "{dim}D scene file"
             );
         }
+    }
+
+    #[test]
+    fn a_tolerance_takes_smaller_steps_at_higher_stress_and_never_beyond_the_measured_cap() {
+        for dim in [2, 3] {
+            let step = |stress: f64| {
+                let mut c = Config {
+                    dim,
+                    phi: 0.5,
+                    stress: Some(stress),
+                    ..Config::default()
+                };
+                c.set_tolerance(1e-3);
+                c.validate().unwrap();
+                c.disp_max
+            };
+            let ratio = step(1.0) / step(10.0);
+            let want = 10f64.powf(ETA_ERROR_STRESS_EXPONENT);
+            assert!((ratio - want).abs() < 1e-9 * want, "{dim}D: {ratio}");
+            assert_eq!(step(1e-6), TOLERANCE_DISP_MAX_CAP[usize::from(dim == 3)]);
+        }
+        let mut rate_controlled = Config {
+            stress: None,
+            rate: Some(0.1),
+            ..Config::default()
+        };
+        rate_controlled.set_tolerance(1e-3);
+        let e = rate_controlled.validate().unwrap_err().to_string();
+        assert!(e.contains("tolerance") && e.contains("rate control"), "{e}");
     }
 
     #[test]
