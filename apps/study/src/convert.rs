@@ -49,6 +49,26 @@ impl ForceScale {
         }
     }
 
+    /// The option's value, as written into tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            ForceScale::Area => "area",
+            ForceScale::MonolayerDepth => "monolayer-depth",
+        }
+    }
+
+    /// The imposed stress on this scale: the simulator's σ̃ divided by the factor (2D
+    /// `monolayer-depth` runs at σ̃ = 28 sit at the paper's σ̃ = 10).
+    /// Rounded to 12 significant digits, so that 0.28/2.8 reads 0.1 in tables and captions.
+    pub fn scaled_stress(self, dim: usize, stress: f64) -> f64 {
+        let factor = self.factor(dim);
+        let x = stress / factor;
+        if factor == 1.0 {
+            return x;
+        }
+        format!("{x:.11e}").parse().unwrap_or(x)
+    }
+
     /// The normalisation as written into outputs.
     pub fn describe(self) -> String {
         match self {

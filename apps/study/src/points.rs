@@ -39,12 +39,29 @@ pub fn jammed_points(dir: &Path) -> Vec<JammedPoint> {
     out
 }
 
-/// The header of `points.csv`.
-pub const HEADER: &str = "dim,particles,phi,stress,strain,fidelity,outcome,eta_r,eta_r_err,\
+/// The header of `points.csv`. `stress` is the simulator's σ̃; `stress_paper_scale` the same
+/// on the sweep's `force_scale` (the paper's scale: `stress/2.8` for 2D `monolayer-depth`
+/// sweeps, else equal), which is what the report's figures show.
+pub const HEADER: &str = "dim,particles,phi,stress,stress_paper_scale,force_scale,strain,fidelity,outcome,eta_r,eta_r_err,\
 frictional_fraction,frictional_fraction_err,tau0_per_n_open,tau0_per_n_open_err,\
 tau0_per_n_periodic,tau0_per_n_periodic_err,tau1_per_n_open,tau1_per_n_open_err,\
 tau1_per_n_periodic,tau1_per_n_periodic_err,frames,effective_frames_tau1,\
 winding_loops_per_component,winding_rank,span_rank1,seed,simulator";
+
+/// The fields that name a point and its run, up to the outcome.
+fn state_fields(settings: &SweepSettings, p: &StatePoint) -> String {
+    format!(
+        "{},{},{},{},{},{},{},{}",
+        p.dim,
+        p.particles,
+        p.phi,
+        p.stress,
+        settings.force_scale.scaled_stress(p.dim, p.stress),
+        settings.force_scale.name(),
+        settings.strain,
+        settings.fidelity
+    )
+}
 
 fn num(x: Option<f64>) -> String {
     x.filter(|v| !v.is_nan())
@@ -63,17 +80,12 @@ pub fn points_csv(points: &[PointData], jammed: &[JammedPoint]) -> String {
         points.iter().map(|p| (&p.point, finished_row(p))).collect();
     for j in jammed {
         let p = &j.point;
-        let empty = ",".repeat(HEADER.split(',').count() - 9);
+        let empty = ",".repeat(HEADER.split(',').count() - 11);
         rows.push((
             p,
             format!(
-                "{},{},{},{},{},{},jammed,inf{empty}{},{}",
-                p.dim,
-                p.particles,
-                p.phi,
-                p.stress,
-                j.settings.strain,
-                j.settings.fidelity,
+                "{},jammed,inf{empty}{},{}",
+                state_fields(&j.settings, p),
                 p.seed,
                 text(&j.note)
             ),
@@ -121,13 +133,8 @@ fn finished_row(p: &PointData) -> String {
         );
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},finished,{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            p.point.dim,
-            p.point.particles,
-            p.point.phi,
-            p.point.stress,
-            p.settings.strain,
-            p.settings.fidelity,
+            "{},finished,{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            state_fields(&p.settings, &p.point),
             num(rheo.and_then(|r| r.eta_r)),
             num(rheo.and_then(|r| r.eta_r_err)),
             num(ff.mean),
@@ -190,6 +197,38 @@ mod tests {
         assert_eq!(col("eta_r"), "inf");
         assert_eq!(col("tau1_per_n_periodic"), "");
         assert_eq!(col("seed"), "4");
+        assert_eq!(col("stress_paper_scale"), "100");
+        assert_eq!(col("force_scale"), "area");
         assert_eq!(col("simulator"), "\"jammed at strain 2.5\"");
+    }
+
+    #[test]
+    fn a_monolayer_depth_point_gives_its_stress_on_the_papers_scale_beside_the_simulators() {
+        let settings = SweepSettings {
+            force_scale: crate::convert::ForceScale::MonolayerDepth,
+            ..Default::default()
+        };
+        for (simulator, paper) in [(0.28, "0.1"), (28.0, "10"), (280.0, "100")] {
+            let jammed = JammedPoint {
+                settings: settings.clone(),
+                point: StatePoint {
+                    index: 0,
+                    dim: 2,
+                    phi: 0.76,
+                    stress: simulator,
+                    particles: 2000,
+                    seed: 1,
+                },
+                note: String::new(),
+            };
+            let table = points_csv(&[], &[jammed]);
+            let mut lines = table.lines();
+            let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+            let row: Vec<&str> = lines.next().unwrap().split(',').collect();
+            let col = |name: &str| row[header.iter().position(|c| *c == name).unwrap()];
+            assert_eq!(col("stress"), format!("{simulator}"));
+            assert_eq!(col("stress_paper_scale"), paper);
+            assert_eq!(col("force_scale"), "monolayer-depth");
+        }
     }
 }

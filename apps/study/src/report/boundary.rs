@@ -265,7 +265,7 @@ pub fn boundary_rows(points: &[PointData]) -> Vec<BoundaryRow> {
             rows.push(BoundaryRow {
                 dim: p.point.dim,
                 phi: p.point.phi,
-                stress: p.point.stress,
+                stress: p.stress(),
                 particles: p.n(),
                 open_tau0: a.get(
                     graph_persistence::Boundary::Open,

@@ -10,7 +10,7 @@ pub(super) fn fig10_fabric(points: &[PointData], out: &Path) -> Result<Vec<Figur
     let mut angle = Vec::new();
     for (c, (k, v)) in gs.iter().enumerate() {
         let label = group_label(k);
-        let x = |p: &PointData| p.point.stress;
+        let x = |p: &PointData| p.stress();
         anisotropy.push(stat_series(
             label.clone(),
             c,

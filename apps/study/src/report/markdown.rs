@@ -67,7 +67,7 @@ pub(super) fn write_markdown(
                 p.point.dim,
                 p.point.phi,
                 p.n(),
-                p.point.stress,
+                p.stress(),
                 a.convention(graph_persistence::Boundary::Periodic)
                     .map_or(0, |c| c.frames),
                 a.rheology

@@ -79,6 +79,17 @@ impl PointData {
     fn n(&self) -> usize {
         self.point.particles
     }
+    /// The imposed σ̃ on the force scale of the sweep (the paper's scale for 2D sweeps run
+    /// with `monolayer-depth`): what every figure and table of the report shows.
+    pub fn stress(&self) -> f64 {
+        self.settings
+            .force_scale
+            .scaled_stress(self.point.dim, self.point.stress)
+    }
+    /// What multiplies `f_n/σ̃` to give the network's F (as `study network` weighted it).
+    fn force_factor(&self) -> f64 {
+        self.settings.force_scale.factor(self.point.dim)
+    }
 }
 
 /// Why the report failed as a whole (single figures fail softly, into the "missing" list).
@@ -301,6 +312,15 @@ pub fn make_report(dir: &Path) -> Result<ReportSummary, ReportError> {
         notes,
         ..Default::default()
     };
+    if points.iter().any(|p| p.force_factor() != 1.0) {
+        rep.notes.push(format!(
+            "2D sweeps run with force scale `monolayer-depth`: their σ̃ and γ̇ are shown on the \
+             paper's scale (the simulator's divided by {}), and F = {} f_n/σ̃_simulator; \
+             `points.csv` gives both stresses",
+            crate::convert::MONOLAYER_DEPTH,
+            crate::convert::MONOLAYER_DEPTH
+        ));
+    }
     let table = out.join("points.csv");
     let jammed = crate::points::jammed_points(dir);
     crate::network::write_atomic(

@@ -10,6 +10,8 @@ struct NetPanel {
     frame: Frame,
     /// Draw only frictional contacts with F ≥ threshold (the filtration view).
     threshold: Option<f64>,
+    /// What multiplies `f_n/σ̃` to give F (the sweep's force scale).
+    force_factor: f64,
 }
 
 struct NetworkFigure {
@@ -98,7 +100,7 @@ fn draw_network<DB: DrawingBackend>(
     inter.sort_by_key(|i| order(i.kind));
     let mut segs = Vec::new();
     for it in inter {
-        let fval = it.fn_total / f.stress;
+        let fval = p.force_factor * it.fn_total / f.stress;
         if let Some(t) = p.threshold {
             if it.kind != InteractionKind::Frictional || fval < t {
                 continue;
@@ -183,9 +185,10 @@ pub(super) fn fig2_3_network(points: &[PointData], out: &Path) -> Result<Vec<Fig
         let p = group[i];
         let f = last_frame(p)?;
         panels.push(NetPanel {
-            title: format!("σ̃ = {}, strain γ = {:.2}", p.point.stress, f.strain),
+            title: format!("σ̃ = {}, strain γ = {:.2}", p.stress(), f.strain),
             frame: f,
             threshold: None,
+            force_factor: p.force_factor(),
         });
     }
     let has_lubrication = panels.iter().any(|p| {
@@ -214,7 +217,7 @@ pub(super) fn fig2_3_network(points: &[PointData], out: &Path) -> Result<Vec<Fig
         .interactions
         .iter()
         .filter(|i| i.kind == InteractionKind::Frictional)
-        .map(|i| i.fn_total / frame.stress)
+        .map(|i| p.force_factor() * i.fn_total / frame.stress)
         .fold(0.0, f64::max);
     let thresholds = filtration_thresholds(fmax);
     let fpanels = thresholds
@@ -223,13 +226,14 @@ pub(super) fn fig2_3_network(points: &[PointData], out: &Path) -> Result<Vec<Fig
             title: format!("F ≥ {t}"),
             frame: frame.clone(),
             threshold: Some(t),
+            force_factor: p.force_factor(),
         })
         .collect();
     let fig = NetworkFigure {
         title: format!(
             "Filtration of the frictional network, {}, σ̃ = {}, γ = {:.2}",
             group_label(&key),
-            p.point.stress,
+            p.stress(),
             frame.strain
         ),
         grid: (2, 4),
@@ -260,7 +264,7 @@ pub(super) fn fig2_3_network(points: &[PointData], out: &Path) -> Result<Vec<Fig
                  for t = {}; the largest F in this frame is {:.2} (the paper's frame reaches 6, so its \
                  thresholds 4, 3, 2, 1.6, 1.3, 1, 0.5, 0 are scaled to this frame's largest force when \
                  it is below 4).",
-                p.point.stress,
+                p.stress(),
                 frame.strain,
                 thresholds
                     .iter()
@@ -286,7 +290,7 @@ fn fig3_one_frame(
         .interactions
         .iter()
         .filter(|i| i.kind == InteractionKind::Frictional)
-        .map(|i| i.fn_total / frame.stress)
+        .map(|i| p.force_factor() * i.fn_total / frame.stress)
         .fold(0.0, f64::max)
         .max(4.5);
     let grid = ForceGrid {
@@ -300,7 +304,7 @@ fn fig3_one_frame(
         &AnalysisOptions {
             triangles: p.settings.triangles,
             grid: grid.clone(),
-            ..Default::default()
+            force_scale: p.settings.force_scale,
         },
     )
     .map_err(|e| e.to_string())?;
@@ -411,7 +415,7 @@ fn fig3_one_frame(
         title: format!(
             "One frame: {}, σ̃ = {}, γ = {:.2} (open: dashed / periodic: solid)",
             group_label(key),
-            p.point.stress,
+            p.stress(),
             frame.strain
         ),
         grid: (1, 3),

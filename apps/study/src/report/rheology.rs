@@ -38,6 +38,7 @@ pub(super) fn fig1_flow_curves(
                 .rheology
                 .as_ref()
                 .map_or(f64::NAN, |r| r.shear_rate.m())
+                / p.force_factor()
         };
         // η_r = σ̃/⟨γ̇⟩: its spread from the spread of γ̇ to first order.
         let eta_err = |p: &PointData| {
@@ -57,7 +58,7 @@ pub(super) fn fig1_flow_curves(
         });
         stress.push(Series {
             label: group_label(k),
-            points: with.iter().map(|p| (p.point.stress, eta(p))).collect(),
+            points: with.iter().map(|p| (p.stress(), eta(p))).collect(),
             y_err: Some(with.iter().map(|p| eta_err(p)).collect()),
             color: c,
             line: true,

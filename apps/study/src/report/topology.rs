@@ -24,7 +24,7 @@ pub(super) fn fig4_total_persistence(
                         format!("{} ({b})", group_label(k)),
                         c,
                         v,
-                        |p| p.point.stress,
+                        |p| p.stress(),
                         |p| p.averages.get(boundary, q),
                         dashed,
                     ));
@@ -172,7 +172,7 @@ pub(super) fn fig5_densities(points: &[PointData], out: &Path) -> Result<Vec<Fig
                 }
             }
         }
-        panels.push((format!("σ̃ = {}", p.point.stress), pts, ess));
+        panels.push((format!("σ̃ = {}", p.stress()), pts, ess));
     }
     if panels.iter().all(|p| p.1.is_empty()) {
         return Err("no finite β0 points after the transient".into());
@@ -229,7 +229,7 @@ pub(super) fn fig6_betti_curves(
                     };
                     used.push(*p);
                     series.push(Series {
-                        label: format!("σ̃ = {}", p.point.stress),
+                        label: format!("σ̃ = {}", p.stress()),
                         points: rows
                             .iter()
                             .filter(|r| r.boundary == "periodic")
@@ -289,7 +289,7 @@ pub(super) fn fig8_spanning(points: &[PointData], out: &Path) -> Result<Vec<Figu
                 format!("{} rank {r}", group_label(k)),
                 c,
                 v,
-                |p| p.point.stress,
+                |p| p.stress(),
                 |p| p.averages.get(Boundary::Periodic, name),
                 dashed,
             ));
@@ -303,7 +303,7 @@ pub(super) fn fig8_spanning(points: &[PointData], out: &Path) -> Result<Vec<Figu
                             .convention(graph_persistence::Boundary::Periodic)
                             .and_then(|c| c.spanning_fraction.get(&name).copied())
                             .unwrap_or(f64::NAN);
-                        (p.point.stress, f)
+                        (p.stress(), f)
                     })
                     .collect(),
                 color: c,
