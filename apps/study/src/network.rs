@@ -15,14 +15,16 @@
 
 use crate::analysis::{boundary_name, AnalysisError, AnalysisOptions, FrameResult, BOUNDARIES};
 use crate::rheology::RheologySummary;
-use crate::source::{load_run, Run, RunFacts, RunFormat, SourceError};
+use crate::source::{open_run, Run, RunFacts, RunFormat, RunStream, SourceError};
 use crate::stats::Stat;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
+use suspension::output::AtomicFile;
 
 /// File names inside a network output folder.
 pub mod files {
@@ -268,26 +270,202 @@ fn opt(v: Option<f64>) -> String {
     v.map_or(String::new(), |x| format!("{x}"))
 }
 
-/// Run `network` on a run folder: read, analyse (rayon), write every file into `out`.
+/// Run `network` on a run folder: frames read one chunk at a time, each chunk analysed in
+/// parallel (rayon) and written out before the next is read, so memory holds one chunk of
+/// frames and the diagram-free results, however long the run.
 pub fn run_network(
     run_dir: &Path,
     out: &Path,
     opts: &NetworkOptions,
 ) -> Result<Averages, NetworkError> {
-    let run = load_run(run_dir)?;
-    analyse_and_write(&run, out, opts)
+    analyse_stream(open_run(run_dir)?, out, opts)
 }
 
-/// The per-frame analysis of an already loaded run, with a progress bar.
-pub fn analyse_run(run: &Run, opts: &NetworkOptions) -> Result<Vec<FrameResult>, NetworkError> {
+/// [`run_network`] on a run already in memory.
+pub fn analyse_and_write(
+    run: &Run,
+    out: &Path,
+    opts: &NetworkOptions,
+) -> Result<Averages, NetworkError> {
+    let stream = RunStream {
+        dir: run.dir.clone(),
+        format: run.format,
+        rheology: run.rheology.clone(),
+        batches: Box::new(std::iter::once(Ok(run.frames.clone()))),
+    };
+    analyse_stream(stream, out, opts)
+}
+
+/// The per-frame files, written frame by frame and published together once every frame is in.
+struct FrameFiles {
+    persistence: AtomicFile,
+    betti: AtomicFile,
+    diagrams: AtomicFile,
+}
+
+impl FrameFiles {
+    fn create(out: &Path, opts: &NetworkOptions) -> Result<FrameFiles, NetworkError> {
+        let open = |name: &str| {
+            let path = out.join(name);
+            AtomicFile::create(&path).map_err(io_err(&path))
+        };
+        let mut f = FrameFiles {
+            persistence: open(files::PERSISTENCE)?,
+            betti: open(files::BETTI)?,
+            diagrams: open(files::DIAGRAMS)?,
+        };
+        let mut betti_header = String::from("frame,strain,boundary,betti");
+        for t in &opts.analysis.grid.values() {
+            let _ = write!(betti_header, ",F={t:.4}");
+        }
+        betti_header.push('\n');
+        f.put(
+            out,
+            files::PERSISTENCE,
+            "frame,strain,boundary,edges,tau0,tau1,particles,contacts,frictional,crossing,\
+             excluded_edges,beta0_end,beta1_end,loops,winding_loops,winding_rank,span_rank1,\
+             span_rank2,span_rank3,span_x,span_y,span_z\n",
+        )?;
+        f.put(out, files::BETTI, &betti_header)?;
+        Ok(f)
+    }
+
+    fn put(&mut self, out: &Path, name: &str, text: &str) -> Result<(), NetworkError> {
+        let file = match name {
+            files::PERSISTENCE => &mut self.persistence,
+            files::BETTI => &mut self.betti,
+            _ => &mut self.diagrams,
+        };
+        file.write_all(text.as_bytes())
+            .map_err(io_err(&out.join(name)))
+    }
+
+    /// One frame's rows of the three files; its diagrams are then dropped.
+    fn write(&mut self, out: &Path, r: &mut FrameResult) -> Result<(), NetworkError> {
+        let (mut rows, mut betti, mut diagrams) = (String::new(), String::new(), String::new());
+        for b in &mut r.results {
+            let span = |v: Option<&Vec<Option<f64>>>, k: usize| {
+                opt(v.and_then(|v| v.get(k).copied().flatten()))
+            };
+            let ranks = b.spanning.as_ref().map(|s| &s.rank_thresholds);
+            let axes = b.spanning.as_ref().map(|s| &s.axis_thresholds);
+            let _ = writeln!(
+                rows,
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                r.frame,
+                r.strain,
+                b.boundary,
+                b.edges,
+                b.tau0,
+                b.tau1,
+                r.counts.particles,
+                r.counts.contacts,
+                r.counts.frictional,
+                r.counts.crossing,
+                b.excluded_edges,
+                b.beta0_end,
+                b.beta1_end,
+                b.loops,
+                b.winding_loops,
+                b.winding_rank,
+                span(ranks, 0),
+                span(ranks, 1),
+                span(ranks, 2),
+                span(axes, 0),
+                span(axes, 1),
+                span(axes, 2),
+            );
+            for (dim, curve) in [(0, &b.beta0), (1, &b.beta1)] {
+                let _ = write!(betti, "{},{},{},{}", r.frame, r.strain, b.boundary, dim);
+                for v in curve.iter() {
+                    let _ = write!(betti, ",{v}");
+                }
+                betti.push('\n');
+            }
+            let rec = DiagramRecord {
+                frame: r.frame,
+                strain: r.strain,
+                boundary: b.boundary.clone(),
+                end: b.end,
+                diagrams: std::mem::take(&mut b.diagrams),
+            };
+            diagrams.push_str(&serde_json::to_string(&rec).unwrap_or_default());
+            diagrams.push('\n');
+        }
+        self.put(out, files::PERSISTENCE, &rows)?;
+        self.put(out, files::BETTI, &betti)?;
+        self.put(out, files::DIAGRAMS, &diagrams)
+    }
+
+    fn commit(self, out: &Path) -> Result<(), NetworkError> {
+        for (name, file) in [
+            (files::PERSISTENCE, self.persistence),
+            (files::BETTI, self.betti),
+            (files::DIAGRAMS, self.diagrams),
+        ] {
+            let path = out.join(name);
+            file.commit().map_err(io_err(&path))?;
+        }
+        Ok(())
+    }
+}
+
+/// What the frames say about the run, gathered as they stream past.
+struct FactsSoFar {
+    first: Option<RunFacts>,
+    frames: usize,
+    last_strain: f64,
+}
+
+impl FactsSoFar {
+    fn see(&mut self, batch: &[suspension::frame::Frame]) {
+        if let (None, Some(f)) = (&self.first, batch.first()) {
+            self.first = Some(RunFacts {
+                dim: f.dim,
+                particles: f.radii.len(),
+                phi: crate::convert::packing_fraction(f),
+                stress: f.stress,
+                frames: 0,
+                strain_range: (f.strain, f.strain),
+            });
+        }
+        if let Some(f) = batch.last() {
+            self.last_strain = f.strain;
+        }
+        self.frames += batch.len();
+    }
+
+    fn facts(&self) -> Option<RunFacts> {
+        self.first.clone().map(|f| RunFacts {
+            frames: self.frames,
+            strain_range: (f.strain_range.0, self.last_strain),
+            ..f
+        })
+    }
+}
+
+/// Analyse a run batch by batch and write the files. A run with no frame at or past the
+/// transient is refused and leaves nothing behind: its averages would be empty (NaN), not a
+/// measurement.
+pub fn analyse_stream(
+    stream: RunStream,
+    out: &Path,
+    opts: &NetworkOptions,
+) -> Result<Averages, NetworkError> {
+    let RunStream {
+        dir,
+        format,
+        rheology,
+        batches,
+    } = stream;
     let bar = if opts.progress {
         let b = ProgressBar::with_draw_target(
-            Some(run.frames.len() as u64),
+            batches.size_hint().1.map(|n| n as u64),
             ProgressDrawTarget::stderr(),
         );
         b.set_style(
             ProgressStyle::with_template(
-                "persistence {bar:30} {pos}/{len} frames [{elapsed_precise}]",
+                "persistence {bar:30} {pos}/{len} frame chunks [{elapsed_precise}]",
             )
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
         );
@@ -295,48 +473,63 @@ pub fn analyse_run(run: &Run, opts: &NetworkOptions) -> Result<Vec<FrameResult>,
     } else {
         ProgressBar::hidden()
     };
-    let results: Result<Vec<FrameResult>, AnalysisError> = run
-        .frames
-        .par_iter()
-        .enumerate()
-        .map(|(k, f)| {
-            let r = crate::analysis::analyse_frame(k, f, &opts.analysis);
-            bar.inc(1);
-            r
-        })
-        .collect();
-    bar.finish_and_clear();
-    Ok(results?)
-}
-
-/// Analyse a loaded run and write the files. A run with no frame at or past the transient is
-/// refused before anything is written: its averages would be empty (NaN), not a measurement.
-pub fn analyse_and_write(
-    run: &Run,
-    out: &Path,
-    opts: &NetworkOptions,
-) -> Result<Averages, NetworkError> {
-    if !run.frames.iter().any(|f| f.strain >= opts.transient) {
-        let last = run.frames.iter().map(|f| f.strain).reduce(f64::max);
-        return Err(NetworkError::NothingToAverage {
-            dir: run.dir.clone(),
-            message: match last {
-                Some(last) => format!(
-                    "no frame at or past the transient (strain {}; the last frame is at \
-                     strain {last}): nothing to average; lower --transient",
-                    opts.transient
-                ),
-                None => "the run has no frames: nothing to average".into(),
-            },
-        });
-    }
+    let created = !out.exists();
     std::fs::create_dir_all(out).map_err(io_err(out))?;
-    let results = analyse_run(run, opts)?;
-    let facts = run.facts();
-    write_persistence_csv(&out.join(files::PERSISTENCE), &results)?;
-    write_betti_csv(&out.join(files::BETTI), &results, opts)?;
-    write_diagrams(&out.join(files::DIAGRAMS), &results)?;
-    let avg = averages(&results, &facts, opts, run);
+    let mut seen = FactsSoFar {
+        first: None,
+        frames: 0,
+        last_strain: f64::NAN,
+    };
+    let mut results = Vec::new();
+    let streamed = (|| -> Result<FrameFiles, NetworkError> {
+        let mut frame_files = FrameFiles::create(out, opts)?;
+        for batch in batches {
+            let batch = batch?;
+            let offset = seen.frames;
+            seen.see(&batch);
+            let analysed: Result<Vec<FrameResult>, AnalysisError> = batch
+                .par_iter()
+                .enumerate()
+                .map(|(k, f)| crate::analysis::analyse_frame(offset + k, f, &opts.analysis))
+                .collect();
+            for mut r in analysed? {
+                frame_files.write(out, &mut r)?;
+                results.push(r);
+            }
+            bar.inc(1);
+        }
+        Ok(frame_files)
+    })();
+    bar.finish_and_clear();
+    let refused = match (&streamed, seen.facts()) {
+        (Err(_), _) => None,
+        (Ok(_), None) => Some(NetworkError::Source(SourceError::Empty(dir.clone()))),
+        (Ok(_), Some(_)) if !results.iter().any(|r| r.strain >= opts.transient) => {
+            Some(NetworkError::NothingToAverage {
+                dir: dir.clone(),
+                message: format!(
+                    "no frame at or past the transient (strain {}; the last frame is at \
+                     strain {}): nothing to average; lower --transient",
+                    opts.transient, seen.last_strain
+                ),
+            })
+        }
+        _ => None,
+    };
+    let frame_files = match (streamed, refused) {
+        (Ok(f), None) => f,
+        (streamed, refused) => {
+            // The temporary files go with `streamed`; a folder made here goes too.
+            let e = refused.unwrap_or_else(|| streamed.err().expect("an error"));
+            if created {
+                let _ = std::fs::remove_dir(out);
+            }
+            return Err(e);
+        }
+    };
+    frame_files.commit(out)?;
+    let facts = seen.facts().expect("frames were seen");
+    let avg = averages(&results, &facts, opts, rheology.as_ref());
     write_file(
         &out.join(files::AVERAGES_JSON),
         &serde_json::to_string_pretty(&avg).unwrap_or_default(),
@@ -346,8 +539,8 @@ pub fn analyse_and_write(
     let meta = NetworkMetadata {
         producer: format!("study {} network", env!("CARGO_PKG_VERSION")),
         normalisation: opts.analysis.force_scale.describe(),
-        source: run.dir.clone(),
-        format: run.format,
+        source: dir,
+        format,
         facts,
         options: opts.clone(),
         filtration:
@@ -423,74 +616,6 @@ fn columns() -> BTreeMap<String, String> {
     c
 }
 
-fn write_persistence_csv(path: &Path, results: &[FrameResult]) -> Result<(), NetworkError> {
-    let mut s = String::from(
-        "frame,strain,boundary,edges,tau0,tau1,particles,contacts,frictional,crossing,excluded_edges,\
-         beta0_end,beta1_end,loops,winding_loops,winding_rank,span_rank1,span_rank2,span_rank3,span_x,span_y,span_z\n",
-    );
-    for r in results {
-        for b in &r.results {
-            let span = |v: Option<&Vec<Option<f64>>>, k: usize| {
-                opt(v.and_then(|v| v.get(k).copied().flatten()))
-            };
-            let ranks = b.spanning.as_ref().map(|s| &s.rank_thresholds);
-            let axes = b.spanning.as_ref().map(|s| &s.axis_thresholds);
-            let _ = writeln!(
-                s,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                r.frame,
-                r.strain,
-                b.boundary,
-                b.edges,
-                b.tau0,
-                b.tau1,
-                r.counts.particles,
-                r.counts.contacts,
-                r.counts.frictional,
-                r.counts.crossing,
-                b.excluded_edges,
-                b.beta0_end,
-                b.beta1_end,
-                b.loops,
-                b.winding_loops,
-                b.winding_rank,
-                span(ranks, 0),
-                span(ranks, 1),
-                span(ranks, 2),
-                span(axes, 0),
-                span(axes, 1),
-                span(axes, 2),
-            );
-        }
-    }
-    write_file(path, &s)
-}
-
-fn write_betti_csv(
-    path: &Path,
-    results: &[FrameResult],
-    opts: &NetworkOptions,
-) -> Result<(), NetworkError> {
-    let grid = opts.analysis.grid.values();
-    let mut s = String::from("frame,strain,boundary,betti");
-    for t in &grid {
-        let _ = write!(s, ",F={t:.4}");
-    }
-    s.push('\n');
-    for r in results {
-        for b in &r.results {
-            for (dim, curve) in [(0, &b.beta0), (1, &b.beta1)] {
-                let _ = write!(s, "{},{},{},{}", r.frame, r.strain, b.boundary, dim);
-                for v in curve.iter() {
-                    let _ = write!(s, ",{v}");
-                }
-                s.push('\n');
-            }
-        }
-    }
-    write_file(path, &s)
-}
-
 /// One line of `diagrams.jsonl`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct DiagramRecord {
@@ -504,24 +629,6 @@ pub struct DiagramRecord {
     pub end: f64,
     /// Diagrams by dimension.
     pub diagrams: Vec<graph_persistence::Diagram>,
-}
-
-fn write_diagrams(path: &Path, results: &[FrameResult]) -> Result<(), NetworkError> {
-    let mut s = String::new();
-    for r in results {
-        for b in &r.results {
-            let rec = DiagramRecord {
-                frame: r.frame,
-                strain: r.strain,
-                boundary: b.boundary.clone(),
-                end: b.end,
-                diagrams: b.diagrams.clone(),
-            };
-            s.push_str(&serde_json::to_string(&rec).unwrap_or_default());
-            s.push('\n');
-        }
-    }
-    write_file(path, &s)
 }
 
 /// Read `diagrams.jsonl`.
@@ -542,7 +649,7 @@ pub fn averages(
     results: &[FrameResult],
     facts: &RunFacts,
     opts: &NetworkOptions,
-    run: &Run,
+    rheology: Option<&crate::rheology::RheologySeries>,
 ) -> Averages {
     let transient = opts.transient;
     let kept: Vec<&FrameResult> = results.iter().filter(|r| r.strain >= transient).collect();
@@ -653,10 +760,7 @@ pub fn averages(
         transient,
         facts: Some(facts.clone()),
         conventions,
-        rheology: run
-            .rheology
-            .as_ref()
-            .map(|r| r.summary(Some(facts.stress), transient)),
+        rheology: rheology.map(|r| r.summary(Some(facts.stress), transient)),
     }
 }
 

@@ -132,57 +132,84 @@ pub fn detect(dir: &Path) -> Result<RunFormat, SourceError> {
     Err(SourceError::Unknown(dir.to_path_buf()))
 }
 
-/// Read a run folder of any known format.
-pub fn load_run(dir: &Path) -> Result<Run, SourceError> {
+/// A run opened for reading frame batch by batch: our simulator's runs one chunk at a time
+/// (memory holds one chunk however long the run), LF_DEM text and `frames.jsonl` as one batch.
+pub struct RunStream {
+    /// Folder it was read from.
+    pub dir: PathBuf,
+    /// Detected format.
+    pub format: RunFormat,
+    /// The rheology series, when the run has one.
+    pub rheology: Option<RheologySeries>,
+    /// The frames in file order, in batches.
+    pub batches: Box<dyn Iterator<Item = Result<Vec<Frame>, SourceError>> + Send>,
+}
+
+/// Open a run folder of any known format for streaming.
+pub fn open_run(dir: &Path) -> Result<RunStream, SourceError> {
     let format = detect(dir)?;
-    let (frames, rheology) = match format {
+    let frames_error = |message: String| SourceError::Frames {
+        path: dir.to_path_buf(),
+        message,
+    };
+    let rheology_csv = || -> Result<Option<RheologySeries>, SourceError> {
+        let r = dir.join("rheology.csv");
+        Ok(if r.is_file() {
+            Some(read_rheology_csv(&r)?)
+        } else {
+            None
+        })
+    };
+    let (batches, rheology): (Box<dyn Iterator<Item = _> + Send>, _) = match format {
         RunFormat::Jsonl => {
             let frames = read_jsonl(&dir.join(FRAMES_JSONL))?;
-            let r = dir.join("rheology.csv");
-            let rheo = if r.is_file() {
-                Some(read_rheology_csv(&r)?)
-            } else {
-                None
-            };
-            (frames, rheo)
+            (Box::new(std::iter::once(Ok(frames))), rheology_csv()?)
         }
         RunFormat::Lfdem => {
-            let frames =
-                crate::adapters::read_lfdem(dir).map_err(|message| SourceError::Frames {
-                    path: dir.to_path_buf(),
-                    message,
-                })?;
+            let frames = crate::adapters::read_lfdem(dir).map_err(frames_error)?;
             let data = list(dir)?.into_iter().find(|p| starts(p, "data_"));
             let rheo = match data {
                 Some(p) => Some(read_lfdem_data(&p)?),
                 None => None,
             };
-            (frames, rheo)
+            (Box::new(std::iter::once(Ok(frames))), rheo)
         }
         RunFormat::Suspension => {
-            let frames = crate::adapters::read_suspension_run(dir).map_err(|message| {
-                SourceError::Frames {
-                    path: dir.to_path_buf(),
-                    message,
-                }
-            })?;
-            let r = dir.join("rheology.csv");
-            let rheo = if r.is_file() {
-                Some(read_rheology_csv(&r)?)
-            } else {
-                None
-            };
-            (frames, rheo)
+            let chunks = suspension::frames_io::read_run_chunks(&crate::adapters::frames_dir(dir))
+                .map_err(|e| frames_error(e.to_string()))?;
+            let path = dir.to_path_buf();
+            let batches = chunks.map(move |c| {
+                c.map_err(|e| SourceError::Frames {
+                    path: path.clone(),
+                    message: e.to_string(),
+                })
+            });
+            (Box::new(batches), rheology_csv()?)
         }
     };
+    Ok(RunStream {
+        dir: dir.to_path_buf(),
+        format,
+        rheology,
+        batches,
+    })
+}
+
+/// Read a run folder of any known format whole.
+pub fn load_run(dir: &Path) -> Result<Run, SourceError> {
+    let stream = open_run(dir)?;
+    let mut frames = Vec::new();
+    for batch in stream.batches {
+        frames.extend(batch?);
+    }
     if frames.is_empty() {
         return Err(SourceError::Empty(dir.to_path_buf()));
     }
     Ok(Run {
-        dir: dir.to_path_buf(),
-        format,
+        dir: stream.dir,
+        format: stream.format,
         frames,
-        rheology,
+        rheology: stream.rheology,
     })
 }
 

@@ -20,8 +20,7 @@
 //! so it gets no network and `summary.csv` gives it one row, `outcome` `jammed`.
 
 use crate::network::Measure;
-use crate::network::{analyse_and_write, files, read_averages, NetworkOptions};
-use crate::source::load_run;
+use crate::network::{files, read_averages, run_network, NetworkOptions};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -452,8 +451,7 @@ impl Sweep {
             name: name.clone(),
             message,
         };
-        let run = load_run(&run_dir).map_err(|e| net_err(e.to_string()))?;
-        analyse_and_write(&run, &dir.join("network"), &self.network_options(false))
+        run_network(&run_dir, &dir.join("network"), &self.network_options(false))
             .map_err(|e| net_err(e.to_string()))?;
         let m = dir.join(DONE);
         crate::network::write_atomic(&m, b"simulation and network complete\n").map_err(io(&m))?;

@@ -162,3 +162,71 @@ fn a_sweep_whose_transient_is_beyond_its_strain_is_refused_up_front() {
     };
     assert!(suspension_config(&point, &ok).is_ok());
 }
+
+/// `network` reads a run one frame chunk at a time; the files must not depend on where the
+/// chunks break: a run stored in chunks of 2 frames gives byte for byte the files of the same
+/// frames analysed as one batch, and a folder with no frame past the transient is refused
+/// leaving nothing behind.
+#[test]
+fn network_streams_chunks_into_the_files_of_the_whole_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let run_dir = dir.path().join("run");
+    let config = suspension::Config {
+        dim: 2,
+        particles: 40,
+        phi: 0.7,
+        stress: Some(10.0),
+        strain: 0.1,
+        frame_every: 0.01,
+        frames_per_chunk: 2,
+        transient: 0.0,
+        fidelity: suspension::Fidelity::Drag,
+        ..Default::default()
+    };
+    suspension::run(&config, &run_dir, false).unwrap();
+    let chunks = suspension::frames_io::list_chunks(&run_dir.join("frames")).unwrap();
+    assert!(chunks.len() >= 5, "{chunks:?}");
+    let opts = study::network::NetworkOptions {
+        transient: 0.05,
+        ..Default::default()
+    };
+    let streamed = dir.path().join("streamed");
+    let whole = dir.path().join("whole");
+    study::network::run_network(&run_dir, &streamed, &opts).unwrap();
+    let run = study::source::load_run(&run_dir).unwrap();
+    assert_eq!(run.frames.len(), 11);
+    study::network::analyse_and_write(&run, &whole, &opts).unwrap();
+    for name in [
+        files::PERSISTENCE,
+        files::BETTI,
+        files::DIAGRAMS,
+        files::AVERAGES_JSON,
+        files::AVERAGES_CSV,
+        files::BETTI_MEAN,
+        files::METADATA,
+    ] {
+        let (a, b) = (
+            std::fs::read(streamed.join(name)).unwrap(),
+            std::fs::read(whole.join(name)).unwrap(),
+        );
+        assert!(a == b, "{name} differs between chunked and whole reading");
+    }
+    let persistence = std::fs::read_to_string(streamed.join(files::PERSISTENCE)).unwrap();
+    assert_eq!(
+        persistence.lines().count(),
+        1 + 2 * 11,
+        "a row per frame and convention"
+    );
+
+    let refused = dir.path().join("refused");
+    let late = study::network::NetworkOptions {
+        transient: 5.0,
+        ..Default::default()
+    };
+    let e = study::network::run_network(&run_dir, &refused, &late).unwrap_err();
+    assert!(e.to_string().contains("transient"), "{e}");
+    assert!(
+        !refused.exists(),
+        "a refused analysis leaves no folder behind"
+    );
+}

@@ -1597,10 +1597,21 @@ fn read_chunk_with_info(dir: &Path, chunk_index: usize) -> Result<(ChunkInfo, Ve
 }
 
 /// Reads every complete chunk of the frames directory `dir`, in order, into one list of
-/// frames. Temporary files and orphan interactions files are ignored; a gap in the chunk
-/// numbering or in the frame numbering is an error. A directory without a `particles/` table
-/// is an error (with a hint when `dir/frames` is one); an empty table gives no frames.
+/// frames: [`read_run_chunks`] collected.
 pub fn read_run(dir: &Path) -> Result<Vec<Frame>> {
+    let mut out = Vec::new();
+    for chunk in read_run_chunks(dir)? {
+        out.extend(chunk?);
+    }
+    Ok(out)
+}
+
+/// The frames of the frames directory `dir` one chunk at a time, in order, so that memory
+/// holds one chunk whatever the run's length. Temporary files and orphan interactions files
+/// are ignored; a gap in the chunk numbering or in the frame numbering is an error (after
+/// which the iterator ends). A directory without a `particles/` table is an error (with a
+/// hint when `dir/frames` is one); an empty table gives no chunks.
+pub fn read_run_chunks(dir: &Path) -> Result<RunChunks> {
     let table = dir.join(PARTICLES_TABLE);
     if !table.is_dir() {
         let hint = if dir.join(FRAMES_SUBDIR).join(PARTICLES_TABLE).is_dir() {
@@ -1616,28 +1627,61 @@ pub fn read_run(dir: &Path) -> Result<Vec<Frame>> {
             source: std::io::Error::new(std::io::ErrorKind::NotFound, hint),
         });
     }
-    let chunks = list_chunks(dir)?;
-    let mut out = Vec::new();
-    for (expected, &c) in chunks.iter().enumerate() {
-        if c != expected {
+    Ok(RunChunks {
+        dir: dir.to_path_buf(),
+        chunks: list_chunks(dir)?.into_iter(),
+        next_chunk: 0,
+        next_frame: 0,
+    })
+}
+
+/// The iterator of [`read_run_chunks`]: each item is one chunk's frames.
+#[derive(Debug)]
+pub struct RunChunks {
+    dir: PathBuf,
+    chunks: std::vec::IntoIter<usize>,
+    next_chunk: usize,
+    next_frame: usize,
+}
+
+impl RunChunks {
+    fn check_next(&mut self, c: usize) -> Result<Vec<Frame>> {
+        if c != self.next_chunk {
             return Err(FramesError::MissingChunk {
-                dir: dir.to_path_buf(),
-                chunk: expected,
+                dir: self.dir.clone(),
+                chunk: self.next_chunk,
                 reason: format!("chunk {c} exists, so chunks 0..{c} should too"),
             });
         }
-        let (info, frames) = read_chunk_with_info(dir, c)?;
-        let first = info.first_frame;
-        if first != out.len() {
+        let (info, frames) = read_chunk_with_info(&self.dir, c)?;
+        if info.first_frame != self.next_frame {
             return Err(invalid(
-                &chunk_path(dir, PARTICLES_TABLE, c),
+                &chunk_path(&self.dir, PARTICLES_TABLE, c),
                 format!(
-                    "starts at frame {first} but the chunks before it end at frame {}",
-                    out.len()
+                    "starts at frame {} but the chunks before it end at frame {}",
+                    info.first_frame, self.next_frame
                 ),
             ));
         }
-        out.extend(frames);
+        self.next_chunk += 1;
+        self.next_frame += frames.len();
+        Ok(frames)
     }
-    Ok(out)
+}
+
+impl Iterator for RunChunks {
+    type Item = Result<Vec<Frame>>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        let c = self.chunks.next()?;
+        let chunk = self.check_next(c);
+        if chunk.is_err() {
+            self.chunks = Vec::new().into_iter();
+        }
+        Some(chunk)
+    }
+
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        self.chunks.size_hint()
+    }
 }
