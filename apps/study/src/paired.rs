@@ -195,7 +195,7 @@ fn paired_at<S: Space>(
     let mut base = Simulation::<S>::new(base_config).map_err(fail)?;
     shear(&mut base, scene.transient, f64::INFINITY, &mut |_| Ok(()))?;
     for w in 0..windows.count {
-        let start = base.strain;
+        let start = base.strain();
         let todo: Vec<&Variant> = variants
             .iter()
             .filter(|v| {
@@ -238,12 +238,12 @@ fn measure<S: Space>(
     windows: &Windows,
 ) -> Result<WindowRow, String> {
     let clock = std::time::Instant::now();
-    let steps0 = sim.step;
+    let steps0 = sim.steps();
     let mut analysing = std::time::Duration::ZERO;
     shear(sim, start + windows.settle, f64::INFINITY, &mut |_| Ok(()))?;
-    let (g0, t0) = (sim.strain, sim.time);
+    let (g0, t0) = (sim.strain(), sim.time());
     let mut taus = Vec::new();
-    let particles = sim.radii.len().max(1) as f64;
+    let particles = sim.radii().len().max(1) as f64;
     shear(sim, g0 + windows.window, scene.frame_every, &mut |s| {
         let t = std::time::Instant::now();
         // Only the periodic quotient is compared, so only it is computed.
@@ -259,10 +259,10 @@ fn measure<S: Space>(
         window,
         start,
         variant: variant.to_string(),
-        eta_r: stress * (sim.time - t0) / (sim.strain - g0),
+        eta_r: stress * (sim.time() - t0) / (sim.strain() - g0),
         tau1_per_n: taus.iter().sum::<f64>() / taus.len().max(1) as f64,
         frames: taus.len(),
-        steps: sim.step - steps0,
+        steps: sim.steps() - steps0,
         seconds: (clock.elapsed() - analysing).as_secs_f64(),
     })
 }
@@ -278,21 +278,21 @@ fn shear<S: Space>(
     frame: &mut dyn FnMut(&Simulation<S>) -> Result<(), String>,
 ) -> Result<(), String> {
     let unstable = |e: suspension::SimError| e.to_string();
-    let mut watch = suspension::JamWatch::new(&sim.config, None);
-    let mut next = sim.strain + every;
-    while sim.strain < end - 1e-12 {
+    let mut watch = suspension::JamWatch::new(sim.config(), None);
+    let mut next = sim.strain() + every;
+    while sim.strain() < end - 1e-12 {
         sim.compute().map_err(unstable)?;
-        if sim.strain >= next - 1e-9 {
+        if sim.strain() >= next - 1e-9 {
             frame(sim)?;
             next += every;
         }
         let dt = sim.choose_dt();
         sim.advance(dt, Some(next.min(end)));
         if let Some(w) = watch.as_mut() {
-            if w.observe(sim.step, sim.time, sim.strain) {
+            if w.observe(sim.steps(), sim.time(), sim.strain()) {
                 return Err(format!(
                     "jammed at strain {:.4} (η_r infinite): the window cannot reach strain {end}",
-                    sim.strain
+                    sim.strain()
                 ));
             }
         }

@@ -32,9 +32,7 @@ fn full(dim: usize, n: usize, phi: f64) -> Config {
 fn warmed<S: Space>(c: &Config, warm: usize) -> Simulation<S> {
     let mut s = Simulation::<S>::new(c).expect("initial configuration");
     for _ in 0..warm {
-        s.compute().expect("step");
-        let dt = s.choose_dt();
-        s.advance(dt, None);
+        step(&mut s);
     }
     s
 }
@@ -80,23 +78,24 @@ fn bench_full_steps(c: &mut Criterion) {
     g.finish();
 }
 
+/// One step by the configured integrator.
 fn step<S: Space>(s: &mut Simulation<S>) {
     s.compute().unwrap();
     let dt = s.choose_dt();
-    s.advance(dt, None);
+    s.step(dt, None).unwrap();
 }
 
 fn bench_neighbours(c: &mut Criterion) {
     let mut g = c.benchmark_group("neighbour search");
     let s2 = warmed::<Dim2>(&config(2, 2000, 0.78), 0);
-    let p2: Vec<[f64; 3]> = s2.positions.iter().map(|&p| Dim2::to3(p)).collect();
-    let b2 = s2.box0.with_strain(0.37).unwrap();
+    let p2: Vec<[f64; 3]> = s2.positions().iter().map(|&p| Dim2::to3(p)).collect();
+    let b2 = s2.unsheared_box().with_strain(0.37).unwrap();
     g.bench_function("2D N=2000 cell list r=3.8", |b| {
         b.iter(|| cell_list_pairs(&b2, &p2, 3.8))
     });
     let s3 = warmed::<Dim3>(&config(3, 500, 0.56), 0);
-    let p3: Vec<[f64; 3]> = s3.positions.iter().map(|&p| Dim3::to3(p)).collect();
-    let b3 = s3.box0.with_strain(0.37).unwrap();
+    let p3: Vec<[f64; 3]> = s3.positions().iter().map(|&p| Dim3::to3(p)).collect();
+    let b3 = s3.unsheared_box().with_strain(0.37).unwrap();
     g.bench_function("3D N=500 cell list r=3.8", |b| {
         b.iter(|| cell_list_pairs(&b3, &p3, 3.8))
     });

@@ -105,10 +105,10 @@ fn replay<S: Space>(config: &Config, frame: &suspension::Frame, end: f64) -> Vec
     let clock = std::time::Instant::now();
     let mut out = Vec::new();
     let mut next = 0.0;
-    while sim.strain < end - 1e-12 {
+    while sim.strain() < end - 1e-12 {
         sim.compute().expect("a stable step");
-        if sim.strain >= next - 1e-12 {
-            out.push((sim.strain, sim.state.rate));
+        if sim.strain() >= next - 1e-12 {
+            out.push((sim.strain(), sim.state().rate));
             next += 0.01;
         }
         let dt = sim.choose_dt();
@@ -116,7 +116,7 @@ fn replay<S: Space>(config: &Config, frame: &suspension::Frame, end: f64) -> Vec
     }
     eprintln!(
         "{} steps in {:.1} s",
-        sim.step,
+        sim.steps(),
         clock.elapsed().as_secs_f64()
     );
     out

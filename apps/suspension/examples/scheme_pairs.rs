@@ -267,7 +267,7 @@ fn compare<S: Space>(config: &Config, rows: &[Row], plan: &Plan) {
     shear(&mut base, plan.transient);
     let mut table = vec![Vec::new(); rows.len()];
     for w in 0..plan.windows {
-        let start = base.strain;
+        let start = base.strain();
         let mut line = format!("window {w} (strain {start:.2}), η_r [while settling]:");
         let recorded: Vec<&Window> = (0..rows.len()).filter_map(|k| done.get(&(w, k))).collect();
         if recorded.len() == rows.len() {
@@ -401,43 +401,43 @@ fn append_record(path: &std::path::Path, w: usize, table: &[Vec<Window>]) {
 /// NaN viscosity instead of ending the comparison.
 fn shear<S: Space>(sim: &mut Simulation<S>, end: f64) -> Window {
     let clock = std::time::Instant::now();
-    let (g0, t0, s0) = (sim.strain, sim.time, sim.step);
-    let stages = match sim.config.integrator {
+    let (g0, t0, s0) = (sim.strain(), sim.time(), sim.steps());
+    let stages = match sim.config().integrator {
         Integrator::Euler => 1,
         Integrator::Heun | Integrator::Midpoint => 2,
     };
     let failed = |sim: &Simulation<S>, e: suspension::SimError| Window {
         viscosity: f64::NAN,
         frictional: f64::NAN,
-        steps: sim.step - s0,
-        evaluations: stages * (sim.step - s0),
+        steps: sim.steps() - s0,
+        evaluations: stages * (sim.steps() - s0),
         seconds: clock.elapsed().as_secs_f64(),
         failure: Some(e.to_string()),
     };
     let mut frictional_time = 0.0;
-    while sim.strain < end - 1e-12 {
+    while sim.strain() < end - 1e-12 {
         if let Err(e) = sim.compute() {
             return failed(sim, e);
         }
-        let contacts = sim.state.contacts.len();
+        let contacts = sim.state().contacts.len();
         let fraction = if contacts == 0 {
             0.0
         } else {
-            sim.state.frictional() as f64 / contacts as f64
+            sim.state().frictional() as f64 / contacts as f64
         };
         let dt = sim.choose_dt();
-        let before = sim.time;
+        let before = sim.time();
         if let Err(e) = sim.step(dt, Some(end)) {
             return failed(sim, e);
         }
-        frictional_time += fraction * (sim.time - before);
+        frictional_time += fraction * (sim.time() - before);
     }
-    let elapsed = sim.time - t0;
+    let elapsed = sim.time() - t0;
     Window {
-        viscosity: sim.config.stress.unwrap_or(f64::NAN) * elapsed / (sim.strain - g0),
+        viscosity: sim.config().stress.unwrap_or(f64::NAN) * elapsed / (sim.strain() - g0),
         frictional: frictional_time / elapsed.max(1e-300),
-        steps: sim.step - s0,
-        evaluations: stages * (sim.step - s0),
+        steps: sim.steps() - s0,
+        evaluations: stages * (sim.steps() - s0),
         seconds: clock.elapsed().as_secs_f64(),
         failure: None,
     }

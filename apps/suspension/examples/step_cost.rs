@@ -18,7 +18,7 @@ fn measure<S: Space>(c: &Config, warm: usize, steps: usize) {
         let dt = s.choose_dt();
         s.advance(dt, None);
     }
-    let (t0, g0) = (s.times, s.strain);
+    let (t0, g0) = (s.times(), s.strain());
     let f0 = s.solver().factor_stats().unwrap_or_default();
     let clock = Instant::now();
     let mut pairs = 0usize;
@@ -26,14 +26,14 @@ fn measure<S: Space>(c: &Config, warm: usize, steps: usize) {
     let mut iterations = 0usize;
     for _ in 0..steps {
         s.compute().expect("step");
-        pairs += s.state.contacts.len();
-        iterations += s.state.iterations;
-        gaps += s.state.gaps.len();
+        pairs += s.state().contacts.len();
+        iterations += s.state().iterations;
+        gaps += s.state().gaps.len();
         let dt = s.choose_dt();
         s.advance(dt, None);
     }
     let wall = clock.elapsed().as_secs_f64();
-    let dg = s.strain - g0;
+    let dg = s.strain() - g0;
     let per = |x: f64| 1e3 * x / steps as f64;
     println!(
         "{}D N={} phi={} stress={} {} {}: init {:.1} s; {} steps, strain {:.4}: {:.3} ms/step, \
@@ -54,10 +54,10 @@ fn measure<S: Space>(c: &Config, warm: usize, steps: usize) {
     println!(
         "  per step (ms): pairs {:.3}, prepare {:.3}, solve {:.3}, compute total {:.3}; \
          contacts {:.0}, gaps {:.0}, solver iterations {:.1}",
-        per(s.times.pairs - t0.pairs),
-        per(s.times.prepare - t0.prepare),
-        per(s.times.solve - t0.solve),
-        per(s.times.total - t0.total),
+        per(s.times().pairs - t0.pairs),
+        per(s.times().prepare - t0.prepare),
+        per(s.times().solve - t0.solve),
+        per(s.times().total - t0.total),
         pairs as f64 / steps as f64,
         gaps as f64 / steps as f64,
         iterations as f64 / steps as f64

@@ -419,7 +419,7 @@ fn resume_dim<S: Space>(
         ck.memory,
     )?;
     sim.set_guesses(ck.q0, ck.q1);
-    sim.spring_dt = ck.spring_dt;
+    sim.set_spring_dt(ck.spring_dt);
     let session = Session {
         hash,
         frames: ck.frames,
@@ -490,19 +490,19 @@ fn checkpoint<S: Space>(
     Checkpoint::<S> {
         config_hash: hash,
         progress,
-        step: sim.step,
-        time: sim.time,
-        strain: sim.strain,
+        step: sim.steps(),
+        time: sim.time(),
+        strain: sim.strain(),
         frames,
         chunks,
-        box_lengths: sim.box0.lengths(),
-        radii: sim.radii.clone(),
-        positions: sim.positions.clone(),
-        orientations: sim.orientations.clone(),
-        memory: sim.memory.clone(),
-        q0: sim.state.q0.clone(),
-        q1: sim.state.q1.clone(),
-        spring_dt: sim.spring_dt,
+        box_lengths: sim.unsheared_box().lengths(),
+        radii: sim.radii().to_vec(),
+        positions: sim.positions().to_vec(),
+        orientations: sim.orientations().to_vec(),
+        memory: sim.memory().to_vec(),
+        q0: sim.state().q0.clone(),
+        q1: sim.state().q1.clone(),
+        spring_dt: sim.spring_dt(),
         wall_seconds,
         block_start,
     }
@@ -510,12 +510,12 @@ fn checkpoint<S: Space>(
 }
 
 fn row<S: Space>(sim: &Simulation<S>, dt: f64) -> RheologyRow {
-    let st = &sim.state;
+    let st = sim.state();
     let s = st.stress;
     // Particle pressure: solvent has no trace, so the total's trace is the particles'.
     let pressure = -(0..S::DIM).map(|k| s[(k, k)]).sum::<f64>() / S::DIM as f64;
     RheologyRow {
-        strain: sim.strain,
+        strain: sim.strain(),
         shear_rate: st.rate,
         stress: s[(0, 1)],
         viscosity: s[(0, 1)] / st.rate,
@@ -527,7 +527,7 @@ fn row<S: Space>(sim: &Simulation<S>, dt: f64) -> RheologyRow {
         max_overlap: st.max_overlap(),
         dt,
         mean_overlap: st.mean_overlap(),
-        time: sim.time,
+        time: sim.time(),
     }
 }
 
@@ -594,8 +594,8 @@ fn drive<S: Space>(
     } = session;
     let started = Instant::now();
     let wall = || wall_before + started.elapsed().as_secs_f64();
-    let config = sim.config.clone();
-    let first_step = sim.step;
+    let config = sim.config().clone();
+    let first_step = sim.steps();
     let max_steps = opts.max_steps.or(config.max_steps);
     let max_wall = opts.max_wall.or(config.max_wall);
     let mut watch = JamWatch::new(&config, block_start);
@@ -612,7 +612,7 @@ fn drive<S: Space>(
     let every = config.frame_every;
     let end = config.strain;
     let mut buffer: Vec<Frame> = Vec::with_capacity(chunk as usize);
-    let pb = progress_bar(opts, &config, sim.strain);
+    let pb = progress_bar(opts, &config, sim.strain());
     let mut last_viscosity = f64::NAN;
     // Writes the buffered frames as the next chunk (its first frame is the one after those
     // already in chunks: a run ended by a guard leaves a short chunk) and syncs the rows.
@@ -637,9 +637,9 @@ fn drive<S: Space>(
     let (outcome, final_wall) = loop {
         sim.compute()?;
         let next = frames as f64 * every;
-        let at_end = sim.strain >= end - 1e-12;
+        let at_end = sim.strain() >= end - 1e-12;
         let mut boundary = false;
-        if sim.strain >= next - 1e-9 * next.abs().max(1.0) {
+        if sim.strain() >= next - 1e-9 * next.abs().max(1.0) {
             let r = row(&sim, sim.choose_dt());
             last_viscosity = r.viscosity;
             rheo.write_all(r.to_line().as_bytes())
@@ -647,7 +647,7 @@ fn drive<S: Space>(
             buffer.push(sim.frame());
             frames += 1;
             if let Some(tell) = &opts.on_frame {
-                tell(sim.strain);
+                tell(sim.strain());
             }
             if buffer.len() as u64 == chunk {
                 boundary = true;
@@ -675,7 +675,7 @@ fn drive<S: Space>(
         sim.step(dt, Some(target))?;
         let jammed = watch
             .as_mut()
-            .is_some_and(|w| w.observe(sim.step, sim.time, sim.strain));
+            .is_some_and(|w| w.observe(sim.steps(), sim.time(), sim.strain()));
         if boundary {
             // After the step: the state is the start of the next step, and the solver's
             // guesses are this step's (last stage's) solutions, exactly as the uninterrupted
@@ -692,26 +692,34 @@ fn drive<S: Space>(
             )?;
             sim.restart_solver();
         }
-        if sim.step.is_multiple_of(50) {
-            pb.set_position((sim.strain.max(0.0) * 1000.0) as u64);
-            pb.set_prefix(format!("{:.3}", sim.strain));
+        if sim.steps().is_multiple_of(50) {
+            pb.set_position((sim.strain().max(0.0) * 1000.0) as u64);
+            pb.set_prefix(format!("{:.3}", sim.strain()));
             pb.set_message(format!(
                 "γ̇ {:.3e} η_r {:.3}",
-                sim.state.rate, last_viscosity
+                sim.state().rate,
+                last_viscosity
             ));
         }
         if let Some(limit) = opts.stop_after_steps {
-            if sim.step >= limit {
+            if sim.steps() >= limit {
                 rheo.flush().map_err(|e| SimError::io(&rheo_path, e))?;
                 done_with(&pb, opts);
-                let strain = sim.strain;
-                return summarize(&config, dir, RunOutcome::Stopped, sim.step, strain, wall());
+                let strain = sim.strain();
+                return summarize(
+                    &config,
+                    dir,
+                    RunOutcome::Stopped,
+                    sim.steps(),
+                    strain,
+                    wall(),
+                );
             }
         }
         // A guard ends the session only short of the end strain (the next step would finish).
-        let short = sim.strain < end - 1e-12;
+        let short = sim.strain() < end - 1e-12;
         let guarded = short
-            && (max_steps.is_some_and(|m| sim.step - first_step >= m)
+            && (max_steps.is_some_and(|m| sim.steps() - first_step >= m)
                 || max_wall.is_some_and(|m| started.elapsed().as_secs_f64() >= m));
         if jammed || guarded {
             flush(&mut buffer, &mut rheo, frames, &mut chunks)?;
@@ -730,7 +738,7 @@ fn drive<S: Space>(
     if outcome != RunOutcome::Stopped && config.format == crate::config::FrameFormat::Lfdem {
         write_lfdem(dir)?;
     }
-    summarize(&config, dir, outcome, sim.step, sim.strain, final_wall)
+    summarize(&config, dir, outcome, sim.steps(), sim.strain(), final_wall)
 }
 
 /// `format = "lfdem"`: the finished run's frames also as LF_DEM text files,

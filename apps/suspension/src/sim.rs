@@ -257,35 +257,35 @@ impl<S: Space> StepState<S> {
 /// The full dynamical state of a run (what a checkpoint holds) and its machinery.
 pub struct Simulation<S: Space> {
     /// Resolved configuration.
-    pub config: Config,
+    config: Config,
     /// Contact law.
-    pub law: ContactLaw,
+    law: ContactLaw,
     /// Radii.
-    pub radii: Vec<f64>,
+    radii: Vec<f64>,
     /// Positions in the primary cell.
-    pub positions: Vec<S::Vector>,
+    positions: Vec<S::Vector>,
     /// Orientations.
-    pub orientations: Vec<S::Orientation>,
+    orientations: Vec<S::Orientation>,
     /// Unsheared box.
-    pub box0: PeriodicBox,
+    box0: PeriodicBox,
     /// Accumulated strain γ.
-    pub strain: f64,
+    strain: f64,
     /// Time (units 6πη0a²/F0).
-    pub time: f64,
+    time: f64,
     /// Steps taken.
-    pub step: u64,
+    step: u64,
     /// Tangential stretches of the frictional contacts, sorted by `(i, j)`.
-    pub memory: Vec<ContactMemory<S>>,
+    memory: Vec<ContactMemory<S>>,
     /// Results of the last [`Simulation::compute`].
-    pub state: StepState<S>,
+    state: StepState<S>,
     /// Lubrication treatment (`None` at the drag level).
-    pub lubrication: Option<LubricationSetup>,
+    lubrication: Option<LubricationSetup>,
     /// Accumulated phase timings of `compute`.
-    pub times: PhaseTimes,
+    times: PhaseTimes,
     /// With `implicit_springs`: the step the next [`Simulation::compute`] makes the springs
     /// implicit over (the displacement-limited step of the last state; 0 before the first
     /// step, which is explicit). The step then taken is at most this long.
-    pub spring_dt: f64,
+    spring_dt: f64,
     neighbors: NeighborList,
     solver: Box<dyn ResistanceSolver<S>>,
     pos3: Vec<[f64; 3]>,
@@ -497,6 +497,81 @@ impl<S: Space> Simulation<S> {
     /// Whether there are no particles.
     pub fn is_empty(&self) -> bool {
         self.radii.is_empty()
+    }
+
+    /// Resolved configuration.
+    pub fn config(&self) -> &Config {
+        &self.config
+    }
+
+    /// Contact law.
+    pub fn law(&self) -> &ContactLaw {
+        &self.law
+    }
+
+    /// Radii.
+    pub fn radii(&self) -> &[f64] {
+        &self.radii
+    }
+
+    /// Positions in the primary cell.
+    pub fn positions(&self) -> &[S::Vector] {
+        &self.positions
+    }
+
+    /// Orientations.
+    pub fn orientations(&self) -> &[S::Orientation] {
+        &self.orientations
+    }
+
+    /// The box at zero strain.
+    pub fn unsheared_box(&self) -> PeriodicBox {
+        self.box0
+    }
+
+    /// Accumulated strain γ.
+    pub fn strain(&self) -> f64 {
+        self.strain
+    }
+
+    /// Time (units 6πη0a²/F0).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.step
+    }
+
+    /// Tangential stretches of the frictional contacts, sorted by `(i, j)`.
+    pub fn memory(&self) -> &[ContactMemory<S>] {
+        &self.memory
+    }
+
+    /// Results of the last evaluation ([`Simulation::compute`], or a step's second stage).
+    pub fn state(&self) -> &StepState<S> {
+        &self.state
+    }
+
+    /// Lubrication treatment (`None` at the drag level).
+    pub fn lubrication(&self) -> Option<LubricationSetup> {
+        self.lubrication
+    }
+
+    /// Accumulated phase timings of `compute`.
+    pub fn times(&self) -> PhaseTimes {
+        self.times
+    }
+
+    /// The step the next evaluation makes the springs implicit over (`implicit_springs`).
+    pub fn spring_dt(&self) -> f64 {
+        self.spring_dt
+    }
+
+    /// Sets [`Simulation::spring_dt`] (restored from a checkpoint, as [`Simulation::set_guesses`]).
+    pub fn set_spring_dt(&mut self, dt: f64) {
+        self.spring_dt = dt;
     }
 
     /// The resistance solver (for residual checks).

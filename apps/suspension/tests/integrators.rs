@@ -32,12 +32,12 @@ fn packing(integrator: Integrator, disp_max: f64, implicit_springs: bool) -> Con
 /// Shears a branch of `base` with `config` to strain `end` (landing there), by `step`.
 fn sheared(base: &Simulation<Dim2>, config: &Config, end: f64) -> Simulation<Dim2> {
     let mut s = base.branch(config).unwrap();
-    while s.strain < end - 1e-12 {
+    while s.strain() < end - 1e-12 {
         s.compute().unwrap();
         let dt = s.choose_dt();
         s.step(dt, Some(end)).unwrap();
     }
-    assert_eq!(s.strain, end, "the window ends where it was asked to");
+    assert_eq!(s.strain(), end, "the window ends where it was asked to");
     s
 }
 
@@ -46,15 +46,15 @@ fn sheared(base: &Simulation<Dim2>, config: &Config, end: f64) -> Simulation<Dim
 fn apart(a: &Simulation<Dim2>, b: &Simulation<Dim2>) -> (f64, f64) {
     let bx = a.sheared_box();
     let d = a
-        .positions
+        .positions()
         .iter()
-        .zip(&b.positions)
+        .zip(b.positions())
         .map(|(p, q)| {
             let (r, _) = bx.minimum_image([p.x, p.y, 0.0], [q.x, q.y, 0.0]);
             (r[0] * r[0] + r[1] * r[1]).sqrt()
         })
         .fold(0.0, f64::max);
-    (d, (a.time - b.time).abs())
+    (d, (a.time() - b.time()).abs())
 }
 
 #[test]
@@ -63,14 +63,14 @@ fn heun_and_midpoint_converge_at_second_order_and_euler_at_first() {
     // frictional or changes between sticking and sliding (11 of 44 contacts slide, 37 are
     // frictional), sheared at steps d, d/2, d/4 and compared with Heun at a far smaller step.
     let mut base = Simulation::<Dim2>::new(&packing(Integrator::Euler, 1e-3, true)).unwrap();
-    while base.strain < 0.1 {
+    while base.strain() < 0.1 {
         base.compute().unwrap();
         let dt = base.choose_dt();
         base.advance(dt, None);
     }
-    let end = base.strain + 0.002;
+    let end = base.strain() + 0.002;
     assert!(
-        base.memory.len() > 20,
+        base.memory().len() > 20,
         "the window starts with frictional contacts"
     );
     let reference = sheared(&base, &packing(Integrator::Heun, 5e-6, false), end);
@@ -136,8 +136,8 @@ fn where_every_particle_moves_at_a_constant_velocity_the_integrators_agree() {
     .unwrap();
     let end = 0.0375;
     let euler = sheared(&base, &c, end);
-    assert!(euler.step > 30, "{} steps", euler.step);
-    assert!(euler.state.contacts.is_empty());
+    assert!(euler.steps() > 30, "{} steps", euler.steps());
+    assert!(euler.state().contacts.is_empty());
     for integrator in [Integrator::Heun, Integrator::Midpoint] {
         for implicit_springs in [true, false] {
             let c = Config {
@@ -146,10 +146,10 @@ fn where_every_particle_moves_at_a_constant_velocity_the_integrators_agree() {
                 ..c.clone()
             };
             let other = sheared(&base, &c, end);
-            assert_eq!(other.step, euler.step, "{integrator}");
+            assert_eq!(other.steps(), euler.steps(), "{integrator}");
             let (d, t) = apart(&other, &euler);
             assert!(
-                d < 1e-12 && t < 1e-12 * euler.time,
+                d < 1e-12 && t < 1e-12 * euler.time(),
                 "{integrator}: {d:e} {t:e}"
             );
         }
@@ -190,9 +190,9 @@ fn two_stage_steps_relax_a_pressed_pair_by_the_trapezoidal_rule() {
             Vec::new(),
         )
         .unwrap();
-        let lambda = 2.0 * s.law.kn
-            / (suspension::hydro::drag_translation(1.0) + 2.0 * s.law.normal_dashpot(1.0, 1.0));
-        let overlap = |s: &Simulation<Dim2>| 2.0 - (s.positions[1] - s.positions[0]).norm();
+        let lambda = 2.0 * s.law().kn
+            / (suspension::hydro::drag_translation(1.0) + 2.0 * s.law().normal_dashpot(1.0, 1.0));
+        let overlap = |s: &Simulation<Dim2>| 2.0 - (s.positions()[1] - s.positions()[0]).norm();
         let mut largest: f64 = 0.0;
         let mut steps = 0;
         loop {

@@ -369,9 +369,9 @@ fn solve_on<S: Space>(s: &Sample, frame: usize) -> (f64, f64, f64, [usize; 2]) {
     let mut sim = simulation_on::<S>(s, frame);
     sim.compute().unwrap();
     let fp = &s.par[frame];
-    let rate = sim.state.rate;
+    let rate = sim.state().rate;
     let (mut diff, mut norm) = (0.0, 0.0);
-    for (row, q) in fp.rows.iter().zip(&sim.state.velocity) {
+    for (row, q) in fp.rows.iter().zip(&sim.state().velocity) {
         let u_lf = disturbance(row, fp.rate).v;
         let u = Vector3::from(S::to3(q.v));
         diff += (u - u_lf).norm_squared();
@@ -382,7 +382,7 @@ fn solve_on<S: Space>(s: &Sample, frame: usize) -> (f64, f64, f64, [usize; 2]) {
         rate,
         fp.rate,
         (diff / norm).sqrt(),
-        [sim.state.contacts.len(), lf_contacts],
+        [sim.state().contacts.len(), lf_contacts],
     )
 }
 
@@ -446,11 +446,11 @@ fn normal_stress_differences_match_lfdem_and_the_pressure_differs_by_its_trace()
         let stress = if s.dim == 2 {
             let mut sim = simulation_on::<Dim2>(&s, frame);
             sim.compute().unwrap();
-            sim.state.stress
+            sim.state().stress
         } else {
             let mut sim = simulation_on::<Dim3>(&s, frame);
             sim.compute().unwrap();
-            sim.state.stress
+            sim.state().stress
         };
         let row = data_rows(name)
             .into_iter()
@@ -493,13 +493,13 @@ fn sheared_from_lfdems_first_frame_our_run_follows_its_shear_rate() {
     let history = shear_rate_history(D2);
     let mut worst = 0.0f64;
     for &(strain, theirs) in history.iter().filter(|(g, _)| *g > 0.0) {
-        while sim.strain < strain - 1e-12 {
+        while sim.strain() < strain - 1e-12 {
             sim.compute().unwrap();
             let dt = sim.choose_dt();
             sim.advance(dt, Some(strain));
         }
         sim.compute().unwrap();
-        let ours = sim.state.rate;
+        let ours = sim.state().rate;
         println!("strain {strain:.2}: γ̇ ours {ours:.4}, LF_DEM {theirs:.4}");
         worst = worst.max((ours / theirs - 1.0).abs());
     }

@@ -59,8 +59,8 @@ fn the_solve_balances_forces_to_1e_10_relative() {
             let mut s = Simulation::<Dim2>::new(&c).unwrap();
             let (mut gaps, mut contacts, mut worst) = (0, 0, 0.0f64);
             steps(&mut s, 150, |s| {
-                gaps += s.state.gaps.len();
-                contacts += s.state.contacts.len();
+                gaps += s.state().gaps.len();
+                contacts += s.state().contacts.len();
                 worst = worst.max(s.balance_residual_relative());
             });
             assert!(gaps > 0 && contacts > 0, "{gaps} gaps, {contacts} contacts");
@@ -80,9 +80,9 @@ fn solver_of<S: Space>(s: &Simulation<S>, rotations: bool) -> SparseSolver<S> {
     let mut solver = SparseSolver::<S>::new(SolverMethod::Cholesky, rotations);
     solver
         .prepare(&HydroProblem {
-            radii: &s.radii,
+            radii: &s.radii(),
             pairs: &[],
-            tensor_pairs: &s.state.tensor,
+            tensor_pairs: &s.state().tensor,
         })
         .unwrap();
     solver
@@ -94,7 +94,7 @@ fn the_assembled_matrix_is_symmetric_positive_definite_and_dissipative() {
         let mut s = Simulation::<Dim2>::new(&cfg(2, 40, 0.78, 10.0, fidelity)).unwrap();
         steps(&mut s, 200, |_| {});
         s.compute().unwrap();
-        assert!(!s.state.gaps.is_empty());
+        assert!(!s.state().gaps.is_empty());
         let solver = solver_of(&s, true);
         let m = solver.matrix().unwrap().to_dense();
         let asym = (&m - m.transpose()).amax();
@@ -105,9 +105,9 @@ fn the_assembled_matrix_is_symmetric_positive_definite_and_dissipative() {
         assert!(min >= 1.0 - 1e-9, "{fidelity:?}: smallest eigenvalue {min}");
         // Dissipation of the actual motion, Uᵀ R U ≥ 0, through the trait's apply.
         let mut rq = vec![Gen::<Dim2>::zero(); s.len()];
-        solver.apply(&s.state.velocity, &mut rq);
+        solver.apply(&s.state().velocity, &mut rq);
         let diss: f64 = s
-            .state
+            .state()
             .velocity
             .iter()
             .zip(&rq)
@@ -222,17 +222,17 @@ fn stress_control_hits_the_target_at_normal_and_full() {
             let c = cfg(2, 50, 0.78, stress, fidelity);
             let mut s = Simulation::<Dim2>::new(&c).unwrap();
             steps(&mut s, n_steps, |s| {
-                let sxy = s.state.stress[(0, 1)];
+                let sxy = s.state().stress[(0, 1)];
                 assert!(
                     (sxy - stress).abs() < 1e-9 * stress,
                     "{fidelity:?} σ̃ {stress}: σ_xy = {sxy}"
                 );
-                assert!(s.state.rate > 0.0);
+                assert!(s.state().rate > 0.0);
             });
         }
         let mut s = Simulation::<Dim3>::new(&cfg(3, 50, 0.55, 5.0, fidelity)).unwrap();
         steps(&mut s, 60, |s| {
-            assert!((s.state.stress[(0, 1)] - 5.0).abs() < 1e-9 * 5.0);
+            assert!((s.state().stress[(0, 1)] - 5.0).abs() < 1e-9 * 5.0);
         });
     }
 }
@@ -244,13 +244,16 @@ fn lubrication_raises_the_viscosity_and_its_stresslets_carry_stress() {
     for fidelity in [Fidelity::Drag, Fidelity::Normal, Fidelity::Full] {
         let mut s = Simulation::<Dim2>::new(&cfg(2, 60, 0.76, 1.0, fidelity)).unwrap();
         let mut sum = 0.0;
-        steps(&mut s, 100, |s| sum += s.state.rate);
+        steps(&mut s, 100, |s| sum += s.state().rate);
         rates.push(sum / 100.0);
         if fidelity != Fidelity::Drag {
             // With the contacts' share removed, the gaps' stresslets still carry shear stress.
-            let lub = s.solver().stresslet_sum(&s.state.velocity, s.state.rate);
-            let one_body: f64 =
-                s.radii.iter().map(|a| a.powi(3)).sum::<f64>() * 10.0 / 9.0 * 0.5 * s.state.rate;
+            let lub = s
+                .solver()
+                .stresslet_sum(&s.state().velocity, s.state().rate);
+            let one_body: f64 = s.radii().iter().map(|a| a.powi(3)).sum::<f64>() * 10.0 / 9.0
+                * 0.5
+                * s.state().rate;
             assert!(lub[(0, 1)] > one_body, "{} vs {one_body}", lub[(0, 1)]);
         }
     }
@@ -264,9 +267,9 @@ fn rotations_are_left_out_without_friction_or_shear_modes() {
         ..cfg(2, 50, 0.78, 10.0, Fidelity::Normal)
     };
     let mut s = Simulation::<Dim2>::new(&c).unwrap();
-    assert!(!s.lubrication.unwrap().rotations);
+    assert!(!s.lubrication().unwrap().rotations);
     steps(&mut s, 100, |s| {
-        assert!(s.state.velocity.iter().all(|g| g.w == 0.0));
+        assert!(s.state().velocity.iter().all(|g| g.w == 0.0));
         assert!(s.balance_residual_relative() < 1e-10);
     });
     // 3D: translations only (3 dofs per particle instead of 6).
@@ -277,12 +280,12 @@ fn rotations_are_left_out_without_friction_or_shear_modes() {
     let mut s3 = Simulation::<Dim3>::new(&c3).unwrap();
     steps(&mut s3, 40, |s| {
         assert!(s
-            .state
+            .state()
             .velocity
             .iter()
             .all(|g| g.w == nalgebra::Vector3::zeros()));
         assert!(s.balance_residual_relative() < 1e-10);
-        assert!((s.state.stress[(0, 1)] - 10.0).abs() < 1e-9 * 10.0);
+        assert!((s.state().stress[(0, 1)] - 10.0).abs() < 1e-9 * 10.0);
     });
     // Kept in on request, they change nothing but the cost: the same rheology to round-off.
     let all = Config {
@@ -291,14 +294,15 @@ fn rotations_are_left_out_without_friction_or_shear_modes() {
     };
     let mut reduced = Simulation::<Dim2>::new(&c).unwrap();
     let mut kept = Simulation::<Dim2>::new(&all).unwrap();
-    assert!(kept.lubrication.unwrap().rotations);
+    assert!(kept.lubrication().unwrap().rotations);
     let mut worst = 0.0f64;
     for _ in 0..100 {
         reduced.compute().unwrap();
         kept.compute().unwrap();
-        assert!(kept.state.velocity.iter().all(|g| g.w.abs() < 1e-12));
-        assert_eq!(reduced.state.contacts.len(), kept.state.contacts.len());
-        worst = worst.max((reduced.state.rate - kept.state.rate).abs() / reduced.state.rate.abs());
+        assert!(kept.state().velocity.iter().all(|g| g.w.abs() < 1e-12));
+        assert_eq!(reduced.state().contacts.len(), kept.state().contacts.len());
+        worst = worst
+            .max((reduced.state().rate - kept.state().rate).abs() / reduced.state().rate.abs());
         // Advance both with the reduced run's step so that they stay comparable.
         let dt = reduced.choose_dt();
         reduced.advance(dt, None);
@@ -311,7 +315,7 @@ fn rotations_are_left_out_without_friction_or_shear_modes() {
             ..cfg(2, 50, 0.78, 10.0, fidelity)
         };
         let s = Simulation::<Dim2>::new(&c).unwrap();
-        assert!(s.lubrication.unwrap().rotations, "μ {mu} {fidelity:?}");
+        assert!(s.lubrication().unwrap().rotations, "μ {mu} {fidelity:?}");
     }
 }
 
@@ -326,14 +330,14 @@ fn rate_control_works_at_full() {
     let mut elapsed = 0.0;
     for _ in 0..100 {
         s.compute().unwrap();
-        assert_eq!(s.state.rate, 0.05);
-        assert!(s.state.stress[(0, 1)].is_finite() && s.state.stress[(0, 1)] > 0.0);
+        assert_eq!(s.state().rate, 0.05);
+        assert!(s.state().stress[(0, 1)].is_finite() && s.state().stress[(0, 1)] > 0.0);
         assert!(s.balance_residual_relative() < 1e-10);
         let dt = s.choose_dt();
         s.advance(dt, None);
         elapsed += dt;
     }
-    assert!((s.strain - 0.05 * elapsed).abs() < 1e-12);
+    assert!((s.strain() - 0.05 * elapsed).abs() < 1e-12);
 }
 
 fn frames(dir: &Path) -> Vec<suspension::Frame> {

@@ -47,9 +47,9 @@ fn force_and_torque_balance_hold_after_every_solve_in_2d_and_3d() {
     let mut s2 = Simulation::<Dim2>::new(&cfg(2, 60, 0.8, 10.0)).unwrap();
     let mut contacts = 0;
     steps(&mut s2, 300, |s| {
-        contacts += s.state.contacts.len();
+        contacts += s.state().contacts.len();
         let scale = s
-            .state
+            .state()
             .contacts
             .iter()
             .map(|c| c.fn_spring)
@@ -61,10 +61,10 @@ fn force_and_torque_balance_hold_after_every_solve_in_2d_and_3d() {
         );
         // Internal forces: drag-weighted disturbance velocities add to zero.
         let p: nalgebra::Vector2<f64> = s
-            .state
+            .state()
             .velocity
             .iter()
-            .zip(&s.radii)
+            .zip(s.radii())
             .map(|(g, a)| g.v * *a)
             .sum();
         assert!(p.norm() < 1e-7 * scale, "{p:?}");
@@ -73,7 +73,7 @@ fn force_and_torque_balance_hold_after_every_solve_in_2d_and_3d() {
     let mut s3 = Simulation::<Dim3>::new(&cfg(3, 60, 0.58, 10.0)).unwrap();
     steps(&mut s3, 100, |s| {
         let scale = s
-            .state
+            .state()
             .contacts
             .iter()
             .map(|c| c.fn_spring)
@@ -92,7 +92,7 @@ fn solver_residual_is_small_for_both_right_hand_sides() {
     let mut rhs = vec![Gen::<Dim2>::zero(); n];
     s.solver().add_rate_forces(&mut rhs);
     let mut rq = vec![Gen::<Dim2>::zero(); n];
-    s.solver().apply(&s.state.q1, &mut rq);
+    s.solver().apply(&s.state().q1, &mut rq);
     let err: f64 = rq
         .iter()
         .zip(&rhs)
@@ -113,10 +113,10 @@ fn stress_control_hits_the_target_every_step() {
         let check = |sxy: f64| assert!((sxy - 5.0).abs() < 1e-9, "σ_xy = {sxy}");
         if dim == 2 {
             let mut s = Simulation::<Dim2>::new(&c).unwrap();
-            steps(&mut s, 300, |s| check(s.state.stress[(0, 1)]));
+            steps(&mut s, 300, |s| check(s.state().stress[(0, 1)]));
         } else {
             let mut s = Simulation::<Dim3>::new(&c).unwrap();
-            steps(&mut s, 150, |s| check(s.state.stress[(0, 1)]));
+            steps(&mut s, 150, |s| check(s.state().stress[(0, 1)]));
         }
     }
 }
@@ -133,7 +133,7 @@ fn the_one_body_stresslet_adds_einsteins_viscosity_and_is_off_by_default() {
         };
         let mut sim = Simulation::<Dim3>::new(&c).unwrap();
         sim.compute().unwrap();
-        (sim.state.stress1[(0, 1)], sim.state.q1.clone())
+        (sim.state().stress1[(0, 1)], sim.state().q1.clone())
     };
     let (without, q_without) = eta(false);
     let (with, q_with) = eta(true);
@@ -157,18 +157,18 @@ fn rate_control_keeps_the_rate_and_strain_advances_with_it() {
     let mut elapsed = 0.0;
     for _ in 0..200 {
         s.compute().unwrap();
-        assert_eq!(s.state.rate, 0.05);
+        assert_eq!(s.state().rate, 0.05);
         let dt = s.choose_dt();
         s.advance(dt, None);
         elapsed += dt;
-        assert!(s.strain > last);
-        last = s.strain;
+        assert!(s.strain() > last);
+        last = s.strain();
     }
-    assert!((s.strain - 0.05 * elapsed).abs() < 1e-12);
+    assert!((s.strain() - 0.05 * elapsed).abs() < 1e-12);
     // The Lees–Edwards offset follows the strain.
     let bx = s.sheared_box();
     let l = bx.lengths();
-    assert!((bx.shear_offset() - (s.strain * l[1]).rem_euclid(l[0])).abs() < 1e-12);
+    assert!((bx.shear_offset() - (s.strain() * l[1]).rem_euclid(l[0])).abs() < 1e-12);
 }
 
 fn run_dir(c: &Config, name: &str) -> (PathBuf, suspension::RunSummary) {
@@ -212,11 +212,11 @@ fn near_frictionless_jamming_the_run_does_not_blow_up() {
     // at σ̃ = 2 the flow nearly arrests; a bounded number of steps must stay finite and small.
     let mut s = Simulation::<Dim2>::new(&cfg(2, 80, 0.84, 2.0)).unwrap();
     steps(&mut s, 1500, |s| {
-        assert!(s.state.rate.is_finite());
-        assert!(s.state.max_overlap() < 0.1, "{}", s.state.max_overlap());
-        assert!((s.state.stress[(0, 1)] - 2.0).abs() < 1e-9);
+        assert!(s.state().rate.is_finite());
+        assert!(s.state().max_overlap() < 0.1, "{}", s.state().max_overlap());
+        assert!((s.state().stress[(0, 1)] - 2.0).abs() < 1e-9);
     });
-    assert!(s.strain.is_finite() && s.time > 0.0);
+    assert!(s.strain().is_finite() && s.time() > 0.0);
 }
 
 #[test]
@@ -506,16 +506,16 @@ fn implicit_springs_relax_a_pressed_pair_by_backward_euler_beyond_the_explicit_b
         Vec::new(),
     )
     .unwrap();
-    let k = s.law.kn;
-    let gamma = s.law.normal_dashpot(1.0, 1.0);
+    let k = s.law().kn;
+    let gamma = s.law().normal_dashpot(1.0, 1.0);
     let zeta = suspension::hydro::drag_translation(1.0);
     let explicit_limit = (zeta + 2.0 * gamma) / k;
-    let overlap = |s: &Simulation<Dim2>| 2.0 - (s.positions[1] - s.positions[0]).norm();
+    let overlap = |s: &Simulation<Dim2>| 2.0 - (s.positions()[1] - s.positions()[0]).norm();
     let mut longest: f64 = 0.0;
     let mut step = 0;
     while overlap(&s) > 1e-9 {
         s.compute().unwrap();
-        let h = s.state.spring_dt;
+        let h = s.state().spring_dt;
         assert_eq!(
             h == 0.0,
             step == 0,
@@ -557,10 +557,10 @@ fn a_branch_with_the_same_config_follows_its_origin_and_a_softer_one_departs() {
             ..c.clone()
         })
         .unwrap();
-    assert_eq!(same.positions, a.positions);
+    assert_eq!(same.positions(), a.positions());
     assert_eq!(
-        same.memory.len(),
-        a.memory.len(),
+        same.memory().len(),
+        a.memory().len(),
         "the contact memory comes along"
     );
     steps(&mut a, 30, |_| {});
@@ -568,14 +568,14 @@ fn a_branch_with_the_same_config_follows_its_origin_and_a_softer_one_departs() {
     steps(&mut softer, 30, |_| {});
     // The branch's solver starts afresh, so it follows to rounding, not bit for bit.
     let apart = |b: &Simulation<Dim2>| {
-        b.positions
+        b.positions()
             .iter()
-            .zip(&a.positions)
+            .zip(a.positions())
             .map(|(p, q)| (*p - *q).norm())
             .fold(0.0, f64::max)
     };
     assert!(apart(&same) < 1e-4, "{}", apart(&same));
-    assert_eq!(same.step, a.step);
+    assert_eq!(same.steps(), a.steps());
     assert!(
         apart(&softer) > 10.0 * apart(&same),
         "{} vs {}",
