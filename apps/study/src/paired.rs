@@ -22,7 +22,7 @@ use crate::tradeoff::{variant_config, Scene, Variant, REFERENCE};
 use graph_persistence::{persistence, Boundary};
 use std::fmt::Write as _;
 use std::path::Path;
-use suspension::{Dim2, Dim3, Simulation, Space};
+use suspension::{Dim2, Dim3, Event, Guards, JamWatch, Simulation, Space, Stop};
 
 /// Where the windows are.
 #[derive(Clone, Debug, PartialEq)]
@@ -267,7 +267,7 @@ fn measure<S: Space>(
     })
 }
 
-/// Shears to strain `end` with one `compute` per step, as the simulator's run loop does;
+/// Shears to strain `end` ([`Simulation::advance_to`], by the configured integrator);
 /// `frame` sees the computed state at every multiple of `every` past the start and at the
 /// end when `every` is finite. A state that shear-jams (the simulator's jamming test) is an
 /// error: under stress control it would never reach `end`.
@@ -277,28 +277,34 @@ fn shear<S: Space>(
     every: f64,
     frame: &mut dyn FnMut(&Simulation<S>) -> Result<(), String>,
 ) -> Result<(), String> {
-    let unstable = |e: suspension::SimError| e.to_string();
-    let mut watch = suspension::JamWatch::new(sim.config(), None);
-    let mut next = sim.strain() + every;
-    while sim.strain() < end - 1e-12 {
-        sim.compute().map_err(unstable)?;
-        if sim.strain() >= next - 1e-9 {
-            frame(sim)?;
-            next += every;
-        }
-        let dt = sim.choose_dt();
-        sim.advance(dt, Some(next.min(end)));
-        if let Some(w) = watch.as_mut() {
-            if w.observe(sim.steps(), sim.time(), sim.strain()) {
-                return Err(format!(
-                    "jammed at strain {:.4} (η_r infinite): the window cannot reach strain {end}",
-                    sim.strain()
-                ));
+    let first = Some(sim.strain() + every).filter(|f| f.is_finite());
+    let frames = std::iter::successors(first, |f| Some(f + every));
+    let mut guards = Guards {
+        jam: JamWatch::new(sim.config(), None),
+        ..Guards::default()
+    };
+    // Whether the state last computed was a frame.
+    let mut framed = false;
+    let stop = sim
+        .advance_to(end, frames, &mut guards, |s, event| {
+            match event {
+                Event::Computed => framed = false,
+                Event::Frame => {
+                    framed = true;
+                    frame(s)?;
+                }
+                Event::Stepped { .. } => {}
             }
-        }
+            Ok::<(), Box<dyn std::error::Error + Send + Sync>>(())
+        })
+        .map_err(|e| e.to_string())?;
+    if stop == Stop::Jammed {
+        return Err(format!(
+            "jammed at strain {:.4} (η_r infinite): the window cannot reach strain {end}",
+            sim.strain()
+        ));
     }
-    if every.is_finite() {
-        sim.compute().map_err(unstable)?;
+    if every.is_finite() && !framed {
         frame(sim)?;
     }
     Ok(())

@@ -2,9 +2,9 @@
 //! went, with LF_DEM's parameters, then compares the shear-rate histories and η_r.
 //!
 //! `cargo run --release -p suspension --example replay_lfdem -- DIR STRESS KN_PER_STRESS
-//! [FROM_STRAIN]` with DIR an LF_DEM folder (its `par_`, `int_` and `data_` files), STRESS the
+//! [FROM_STRAIN] [INTEGRATOR]` with DIR an LF_DEM folder (its `par_`, `int_` and `data_` files), STRESS the
 //! run's σ̃ and KN_PER_STRESS its `kn = …s` value (1000 for the 2D sample, 100 for the 3D
-//! one); η_r is averaged from FROM_STRAIN (default 0.3) on. The contact relaxation time is
+//! one); η_r is averaged from FROM_STRAIN (default 0.3) on; INTEGRATOR (default euler) steps ours. The contact relaxation time is
 //! the sample's `1e-1kn`, t_r = 0.1/k_n.
 
 use std::f64::consts::PI;
@@ -12,12 +12,12 @@ use std::path::PathBuf;
 
 use graph_persistence::PeriodicBox;
 use suspension::lfdem::{find_runs, read_run};
-use suspension::{Config, Dim2, Dim3, Simulation, Space};
+use suspension::{Config, Dim2, Dim3, Event, Guards, Integrator, SimError, Simulation, Space};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.len() < 3 {
-        eprintln!("usage: replay_lfdem DIR STRESS KN_PER_STRESS [FROM_STRAIN]");
+        eprintln!("usage: replay_lfdem DIR STRESS KN_PER_STRESS [FROM_STRAIN] [INTEGRATOR]");
         std::process::exit(2);
     }
     let dir = PathBuf::from(&args[0]);
@@ -45,6 +45,9 @@ fn main() {
         stress: Some(stress),
         kn: Some(kn),
         relaxation_time: 0.1 / kn,
+        integrator: args.get(4).map_or(Integrator::Euler, |a| {
+            clap::ValueEnum::from_str(a, true).expect("INTEGRATOR: euler|heun|midpoint")
+        }),
         ..Config::default()
     };
     println!(
@@ -80,7 +83,8 @@ fn main() {
     );
 }
 
-/// Shears from the frame to `end`, returning `(strain, γ̇)` every 0.01 strain.
+/// Shears from the frame to `end` (by the configured integrator), returning `(strain, γ̇)`
+/// every 0.01 strain.
 fn replay<S: Space>(config: &Config, frame: &suspension::Frame, end: f64) -> Vec<(f64, f64)> {
     let l = frame.box_lengths;
     let bx = if frame.dim == 2 {
@@ -104,16 +108,14 @@ fn replay<S: Space>(config: &Config, frame: &suspension::Frame, end: f64) -> Vec
     .expect("a valid start");
     let clock = std::time::Instant::now();
     let mut out = Vec::new();
-    let mut next = 0.0;
-    while sim.strain() < end - 1e-12 {
-        sim.compute().expect("a stable step");
-        if sim.strain() >= next - 1e-12 {
-            out.push((sim.strain(), sim.state().rate));
-            next += 0.01;
+    let every_hundredth = std::iter::successors(Some(0.0), |s| Some(s + 0.01));
+    sim.advance_to(end, every_hundredth, &mut Guards::default(), |s, event| {
+        if event == Event::Frame {
+            out.push((s.strain(), s.state().rate));
         }
-        let dt = sim.choose_dt();
-        sim.advance(dt, Some(next));
-    }
+        Ok::<(), SimError>(())
+    })
+    .expect("a stable step");
     eprintln!(
         "{} steps in {:.1} s",
         sim.steps(),

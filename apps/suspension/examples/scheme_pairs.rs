@@ -24,7 +24,7 @@
 //! 0.2 0.5 1 0`.
 
 use suspension::space::Space;
-use suspension::{Config, Dim2, Dim3, Integrator, Simulation};
+use suspension::{Config, Dim2, Dim3, Event, Guards, Integrator, Simulation};
 
 /// A row: its name and how it changes the default configuration.
 struct Row {
@@ -414,23 +414,31 @@ fn shear<S: Space>(sim: &mut Simulation<S>, end: f64) -> Window {
         seconds: clock.elapsed().as_secs_f64(),
         failure: Some(e.to_string()),
     };
-    let mut frictional_time = 0.0;
-    while sim.strain() < end - 1e-12 {
-        if let Err(e) = sim.compute() {
-            return failed(sim, e);
-        }
-        let contacts = sim.state().contacts.len();
-        let fraction = if contacts == 0 {
-            0.0
-        } else {
-            sim.state().frictional() as f64 / contacts as f64
-        };
-        let dt = sim.choose_dt();
-        let before = sim.time();
-        if let Err(e) = sim.step(dt, Some(end)) {
-            return failed(sim, e);
-        }
-        frictional_time += fraction * (sim.time() - before);
+    // Time-weighted fraction of frictional contacts, each state's over the step from it.
+    let (mut frictional_time, mut fraction, mut before) = (0.0, 0.0, 0.0);
+    let sheared = sim.advance_to(
+        end,
+        std::iter::empty(),
+        &mut Guards::default(),
+        |s, event| {
+            match event {
+                Event::Computed => {
+                    let contacts = s.state().contacts.len();
+                    fraction = if contacts == 0 {
+                        0.0
+                    } else {
+                        s.state().frictional() as f64 / contacts as f64
+                    };
+                    before = s.time();
+                }
+                Event::Stepped { .. } => frictional_time += fraction * (s.time() - before),
+                Event::Frame => {}
+            }
+            Ok::<(), suspension::SimError>(())
+        },
+    );
+    if let Err(e) = sheared {
+        return failed(sim, e);
     }
     let elapsed = sim.time() - t0;
     Window {

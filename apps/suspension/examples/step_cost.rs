@@ -2,41 +2,52 @@
 //! pair coefficients, assembly + factorisation, solves, the rest), after a warm-up.
 //!
 //! `cargo run --release -p suspension --example step_cost -- DIM N PHI STRESS FIDELITY [SOLVER]
-//! [WARM_STEPS] [STEPS]`, e.g. `... -- 2 500 0.78 10 full cholesky 2000 2000`.
+//! [WARM_STEPS] [STEPS] [INTEGRATOR]`, e.g. `... -- 2 500 0.78 10 full cholesky 2000 2000 heun`.
 
 use std::time::Instant;
 use suspension::space::Space;
 use suspension::sparse_hydro::SolverMethod;
-use suspension::{Config, Dim2, Dim3, Fidelity, Simulation};
+use suspension::{Config, Dim2, Dim3, Event, Fidelity, Guards, SimError, Simulation};
 
 fn measure<S: Space>(c: &Config, warm: usize, steps: usize) {
     let t = Instant::now();
     let mut s = Simulation::<S>::new(c).expect("initial configuration");
     let init = t.elapsed().as_secs_f64();
-    for _ in 0..warm {
-        s.compute().expect("step");
-        let dt = s.choose_dt();
-        s.advance(dt, None);
-    }
+    let run = |s: &mut Simulation<S>, steps: usize, on: &mut dyn FnMut(&Simulation<S>)| {
+        let mut guards = Guards {
+            max_steps: Some(steps as u64),
+            ..Guards::default()
+        };
+        s.advance_to(
+            f64::INFINITY,
+            std::iter::empty(),
+            &mut guards,
+            |s, event| {
+                if event == Event::Computed {
+                    on(s);
+                }
+                Ok::<(), SimError>(())
+            },
+        )
+        .expect("step");
+    };
+    run(&mut s, warm, &mut |_| {});
     let (t0, g0) = (s.times(), s.strain());
     let f0 = s.solver().factor_stats().unwrap_or_default();
     let clock = Instant::now();
     let mut pairs = 0usize;
     let mut gaps = 0usize;
     let mut iterations = 0usize;
-    for _ in 0..steps {
-        s.compute().expect("step");
+    run(&mut s, steps, &mut |s| {
         pairs += s.state().contacts.len();
         iterations += s.state().iterations;
         gaps += s.state().gaps.len();
-        let dt = s.choose_dt();
-        s.advance(dt, None);
-    }
+    });
     let wall = clock.elapsed().as_secs_f64();
     let dg = s.strain() - g0;
     let per = |x: f64| 1e3 * x / steps as f64;
     println!(
-        "{}D N={} phi={} stress={} {} {}: init {:.1} s; {} steps, strain {:.4}: {:.3} ms/step, \
+        "{}D N={} phi={} stress={} {} {} {}: init {:.1} s; {} steps, strain {:.4}: {:.3} ms/step, \
          {:.0} steps/strain, {:.1} s/strain",
         S::DIM,
         c.particles,
@@ -44,6 +55,7 @@ fn measure<S: Space>(c: &Config, warm: usize, steps: usize) {
         c.stress.unwrap_or(f64::NAN),
         c.fidelity.as_str(),
         c.solver.as_str(),
+        c.integrator,
         init,
         steps,
         dg,
@@ -91,6 +103,8 @@ fn main() {
             _ => Fidelity::Full,
         },
         solver: SolverMethod::parse(&get(5, "cholesky")).expect("SOLVER: cholesky|lagged|pcg"),
+        integrator: clap::ValueEnum::from_str(&get(8, "euler"), true)
+            .expect("INTEGRATOR: euler|heun|midpoint"),
         seed: 3,
         ..Config::default()
     };

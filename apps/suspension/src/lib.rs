@@ -80,5 +80,5 @@ pub use run::{
     is_finished, is_over, resume, resume_with, run, run_status, run_with, JamWatch, RunOptions,
     RunOutcome, RunStatus, RunSummary, LFDEM_SUBDIR,
 };
-pub use sim::Simulation;
+pub use sim::{Event, Guards, Simulation, Stop};
 pub use space::{Dim2, Dim3, Space};

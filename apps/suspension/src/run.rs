@@ -8,7 +8,7 @@ use crate::output::{
     fnv1a, read_rheology, truncate_rheology, write_atomic, BlockStart, Checkpoint, Progress,
     RheologyRow, CHECKPOINT_FILE, RHEOLOGY_FILE, RUN_TOML,
 };
-use crate::sim::Simulation;
+use crate::sim::{Event, Guards, Simulation, Stop};
 use crate::space::{Dim2, Dim3, Space};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::fs;
@@ -577,8 +577,9 @@ fn done_with(pb: &ProgressBar, opts: &RunOptions) {
     }
 }
 
-/// The step loop: compute, emit frames/rows when due, write chunks and checkpoints at chunk
-/// boundaries, advance; and end the run where it jams or a guard says so.
+/// The step loop ([`Simulation::advance_to`]): rows and frames when due, chunks at chunk
+/// boundaries and a checkpoint after the step that follows each; the run ends where it
+/// jams or a guard says so.
 fn drive<S: Space>(
     mut sim: Simulation<S>,
     dir: &Path,
@@ -595,11 +596,12 @@ fn drive<S: Space>(
     let started = Instant::now();
     let wall = || wall_before + started.elapsed().as_secs_f64();
     let config = sim.config().clone();
-    let first_step = sim.steps();
-    let max_steps = opts.max_steps.or(config.max_steps);
-    let max_wall = opts.max_wall.or(config.max_wall);
-    let mut watch = JamWatch::new(&config, block_start);
-    let block = |w: &Option<JamWatch>| w.and_then(|w| w.block_start());
+    let mut guards = Guards {
+        jam: JamWatch::new(&config, block_start),
+        max_steps: opts.max_steps.or(config.max_steps),
+        max_wall: opts.max_wall.or(config.max_wall),
+        halt_at_step: opts.stop_after_steps,
+    };
     let frames_dir = dir.join(FRAMES_SUBDIR);
     let rheo_path = dir.join(RHEOLOGY_FILE);
     let mut rheo = std::io::BufWriter::new(
@@ -610,7 +612,6 @@ fn drive<S: Space>(
     );
     let chunk = config.frames_per_chunk as u64;
     let every = config.frame_every;
-    let end = config.strain;
     let mut buffer: Vec<Frame> = Vec::with_capacity(chunk as usize);
     let pb = progress_bar(opts, &config, sim.strain());
     let mut last_viscosity = f64::NAN;
@@ -633,106 +634,69 @@ fn drive<S: Space>(
             .sync_data()
             .map_err(|e| SimError::io(&rheo_path, e))
     };
-    // How the loop ended, and the wall time its last checkpoint records (the summary's).
-    let (outcome, final_wall) = loop {
-        sim.compute()?;
-        let next = frames as f64 * every;
-        let at_end = sim.strain() >= end - 1e-12;
-        let mut boundary = false;
-        if sim.strain() >= next - 1e-9 * next.abs().max(1.0) {
-            let r = row(&sim, sim.choose_dt());
-            last_viscosity = r.viscosity;
-            rheo.write_all(r.to_line().as_bytes())
-                .map_err(|e| SimError::io(&rheo_path, e))?;
-            buffer.push(sim.frame());
-            frames += 1;
-            if let Some(tell) = &opts.on_frame {
-                tell(sim.strain());
+    // A chunk was just written: checkpoint after the next step.
+    let mut boundary = false;
+    let schedule = (frames..).map(|k| k as f64 * every);
+    let stop = sim.advance_to(config.strain, schedule, &mut guards, |sim, event| {
+        match event {
+            Event::Computed => {}
+            Event::Frame => {
+                let r = row(sim, sim.choose_dt());
+                last_viscosity = r.viscosity;
+                rheo.write_all(r.to_line().as_bytes())
+                    .map_err(|e| SimError::io(&rheo_path, e))?;
+                buffer.push(sim.frame());
+                frames += 1;
+                if let Some(tell) = &opts.on_frame {
+                    tell(sim.strain());
+                }
+                if buffer.len() as u64 == chunk {
+                    boundary = true;
+                    flush(&mut buffer, &mut rheo, frames, &mut chunks)?;
+                }
             }
-            if buffer.len() as u64 == chunk {
-                boundary = true;
-            }
-        }
-        if boundary || at_end {
-            flush(&mut buffer, &mut rheo, frames, &mut chunks)?;
-        }
-        if at_end {
-            let w = wall();
-            checkpoint(
-                &sim,
-                dir,
-                hash,
-                frames,
-                chunks,
-                Progress::Finished,
-                w,
-                block(&watch),
-            )?;
-            break (RunOutcome::Finished, w);
-        }
-        let target = (frames as f64 * every).min(end);
-        let dt = sim.choose_dt();
-        sim.step(dt, Some(target))?;
-        let jammed = watch
-            .as_mut()
-            .is_some_and(|w| w.observe(sim.steps(), sim.time(), sim.strain()));
-        if boundary {
-            // After the step: the state is the start of the next step, and the solver's
-            // guesses are this step's (last stage's) solutions, exactly as the uninterrupted
-            // run has them.
-            checkpoint(
-                &sim,
-                dir,
-                hash,
-                frames,
-                chunks,
-                Progress::Running,
-                wall(),
-                block(&watch),
-            )?;
-            sim.restart_solver();
-        }
-        if sim.steps().is_multiple_of(50) {
-            pb.set_position((sim.strain().max(0.0) * 1000.0) as u64);
-            pb.set_prefix(format!("{:.3}", sim.strain()));
-            pb.set_message(format!(
-                "γ̇ {:.3e} η_r {:.3}",
-                sim.state().rate,
-                last_viscosity
-            ));
-        }
-        if let Some(limit) = opts.stop_after_steps {
-            if sim.steps() >= limit {
-                rheo.flush().map_err(|e| SimError::io(&rheo_path, e))?;
-                done_with(&pb, opts);
-                let strain = sim.strain();
-                return summarize(
-                    &config,
-                    dir,
-                    RunOutcome::Stopped,
-                    sim.steps(),
-                    strain,
-                    wall(),
-                );
+            Event::Stepped { jam_block } => {
+                if boundary {
+                    // After the step: the state is the start of the next step, and the
+                    // solver's guesses are this step's (last stage's) solutions, exactly as
+                    // the uninterrupted run has them.
+                    let w = wall();
+                    let progress = Progress::Running;
+                    checkpoint(sim, dir, hash, frames, chunks, progress, w, jam_block)?;
+                    sim.restart_solver();
+                    boundary = false;
+                }
+                if sim.steps().is_multiple_of(50) {
+                    pb.set_position((sim.strain().max(0.0) * 1000.0) as u64);
+                    pb.set_prefix(format!("{:.3}", sim.strain()));
+                    pb.set_message(format!(
+                        "γ̇ {:.3e} η_r {:.3}",
+                        sim.state().rate,
+                        last_viscosity
+                    ));
+                }
             }
         }
-        // A guard ends the session only short of the end strain (the next step would finish).
-        let short = sim.strain() < end - 1e-12;
-        let guarded = short
-            && (max_steps.is_some_and(|m| sim.steps() - first_step >= m)
-                || max_wall.is_some_and(|m| started.elapsed().as_secs_f64() >= m));
-        if jammed || guarded {
-            flush(&mut buffer, &mut rheo, frames, &mut chunks)?;
-            let (progress, outcome) = if jammed {
-                (Progress::Jammed, RunOutcome::Jammed)
-            } else {
-                (Progress::Stopped, RunOutcome::Stopped)
-            };
-            let w = wall();
-            checkpoint(&sim, dir, hash, frames, chunks, progress, w, block(&watch))?;
-            break (outcome, w);
+        Ok::<(), SimError>(())
+    })?;
+    let (progress, outcome) = match stop {
+        Stop::End => (Progress::Finished, RunOutcome::Finished),
+        Stop::Jammed => (Progress::Jammed, RunOutcome::Jammed),
+        Stop::Guard => (Progress::Stopped, RunOutcome::Stopped),
+        Stop::Halted => {
+            // As if killed: nothing more is written.
+            rheo.flush().map_err(|e| SimError::io(&rheo_path, e))?;
+            done_with(&pb, opts);
+            let (steps, strain) = (sim.steps(), sim.strain());
+            return summarize(&config, dir, RunOutcome::Stopped, steps, strain, wall());
         }
     };
+    flush(&mut buffer, &mut rheo, frames, &mut chunks)?;
+    let final_wall = wall();
+    let jam_block = guards.jam.and_then(|w| w.block_start());
+    checkpoint(
+        &sim, dir, hash, frames, chunks, progress, final_wall, jam_block,
+    )?;
     drop(rheo);
     done_with(&pb, opts);
     if outcome != RunOutcome::Stopped && config.format == crate::config::FrameFormat::Lfdem {

@@ -24,12 +24,15 @@ use crate::init::{initial, LARGE};
 use crate::lubrication::{
     contact_dashpot, pair_resistance_delta, pair_stresslet, DashpotModel, LubricationLevel,
 };
+use crate::output::BlockStart;
+use crate::run::JamWatch;
 use crate::space::{Gen, Space};
 use crate::sparse_hydro::SparseSolver;
 use graph_persistence::PeriodicBox;
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 use std::f64::consts::PI;
+use std::time::Instant;
 
 /// A pair with an open gap inside the lubrication range, `0 ≤ ξ < ξ_max`.
 #[derive(Clone, Copy, Debug)]
@@ -108,6 +111,48 @@ pub struct PhaseTimes {
     pub solve: f64,
     /// The whole of `compute` (the three above plus stress, shear rate and bookkeeping).
     pub total: f64,
+}
+
+/// What [`Simulation::advance_to`] tells its callback.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Event {
+    /// The state was just computed (before the step from it).
+    Computed,
+    /// The state just computed is at the next frame's strain (right after its `Computed`).
+    Frame,
+    /// A step was just taken; its end is not computed yet (what a checkpoint keeps).
+    /// `jam_block`: the start of the jamming test's block under way.
+    Stepped {
+        /// [`JamWatch::block_start`] of the guards' watch.
+        jam_block: Option<BlockStart>,
+    },
+}
+
+/// Why [`Simulation::advance_to`] returned.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stop {
+    /// The end strain was reached.
+    End,
+    /// The guards' [`JamWatch`] closed a jammed block.
+    Jammed,
+    /// `max_steps` or `max_wall`, short of the end strain.
+    Guard,
+    /// The step count reached `halt_at_step`.
+    Halted,
+}
+
+/// What ends [`Simulation::advance_to`] before its end strain.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Guards {
+    /// The jamming test, observed after every step (its block carries over calls).
+    pub jam: Option<JamWatch>,
+    /// Stop after this many steps of the call (short of the end strain).
+    pub max_steps: Option<u64>,
+    /// Stop after this many seconds of the call (short of the end strain).
+    pub max_wall: Option<f64>,
+    /// Stop once the step count reaches this, wherever the strain is (ahead of the jamming
+    /// test and the other guards).
+    pub halt_at_step: Option<u64>,
 }
 
 /// The flow's strain rate per unit γ̇ for `u∞ = γ̇ y x̂`.
@@ -910,6 +955,68 @@ impl<S: Space> Simulation<S> {
             Integrator::Heun => self.two_stage(dt, land_on, Tableau::HEUN),
             Integrator::Midpoint => self.two_stage(dt, land_on, Tableau::MIDPOINT),
         }
+    }
+
+    /// Shears to strain `end` (landing there), one [`Simulation::step`] of the configured
+    /// integrator per state computed, telling `on` of each [`Event`], until the end or a
+    /// [`Stop`] of the `guards`. A frame is due where the strain reaches the next of `frames`
+    /// (increasing strains, each landed on; to round-off, relative beyond unit strain). While
+    /// frames remain, the end state is computed as well, and is a frame if one is due there.
+    pub fn advance_to<E: From<SimError>>(
+        &mut self,
+        end: f64,
+        frames: impl IntoIterator<Item = f64>,
+        guards: &mut Guards,
+        mut on: impl FnMut(&mut Self, Event) -> Result<(), E>,
+    ) -> Result<Stop, E> {
+        let started = Instant::now();
+        let first_step = self.step;
+        let mut frames = frames.into_iter();
+        let mut next = frames.next();
+        let due = |strain: f64, next: Option<f64>| {
+            next.is_some_and(|f| strain >= f - 1e-9 * f.abs().max(1.0))
+        };
+        while self.strain < end - 1e-12 {
+            self.compute()?;
+            on(self, Event::Computed)?;
+            if due(self.strain, next) {
+                on(self, Event::Frame)?;
+                next = frames.next();
+            }
+            let target = next.map_or(end, |f| f.min(end));
+            let dt = self.choose_dt();
+            self.step(dt, Some(target))?;
+            let jammed = guards
+                .jam
+                .as_mut()
+                .is_some_and(|w| w.observe(self.step, self.time, self.strain));
+            let jam_block = guards.jam.and_then(|w| w.block_start());
+            on(self, Event::Stepped { jam_block })?;
+            if guards.halt_at_step.is_some_and(|m| self.step >= m) {
+                return Ok(Stop::Halted);
+            }
+            if jammed {
+                return Ok(Stop::Jammed);
+            }
+            // A guard ends the call only short of the end (the next step would reach it).
+            let guarded = guards
+                .max_steps
+                .is_some_and(|m| self.step - first_step >= m)
+                || guards
+                    .max_wall
+                    .is_some_and(|m| started.elapsed().as_secs_f64() >= m);
+            if guarded && self.strain < end - 1e-12 {
+                return Ok(Stop::Guard);
+            }
+        }
+        if next.is_some() {
+            self.compute()?;
+            on(self, Event::Computed)?;
+            if due(self.strain, next) {
+                on(self, Event::Frame)?;
+            }
+        }
+        Ok(Stop::End)
     }
 
     /// The fraction of the predicted step over which the first evaluation of a step makes the
