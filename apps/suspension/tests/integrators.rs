@@ -3,6 +3,8 @@
 //! of every particle is constant, and with implicit springs the two-stage ones relax a
 //! pressed pair by the trapezoidal rule.
 
+mod common;
+
 use suspension::{Config, Dim2, Fidelity, Integrator, Simulation};
 
 /// A small frictional packing whose forces are continuous functions of the state: no contact
@@ -32,11 +34,7 @@ fn packing(integrator: Integrator, disp_max: f64, implicit_springs: bool) -> Con
 /// Shears a branch of `base` with `config` to strain `end` (landing there), by `step`.
 fn sheared(base: &Simulation<Dim2>, config: &Config, end: f64) -> Simulation<Dim2> {
     let mut s = base.branch(config).unwrap();
-    while s.strain() < end - 1e-12 {
-        s.compute().unwrap();
-        let dt = s.choose_dt();
-        s.step(dt, Some(end)).unwrap();
-    }
+    common::shear_to(&mut s, end);
     assert_eq!(s.strain(), end, "the window ends where it was asked to");
     s
 }

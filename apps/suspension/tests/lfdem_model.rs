@@ -8,6 +8,8 @@
 //! axes by the proper rotation `(x, y, z) → (x, z, −y)`; the solid-body rotation of the flow
 //! then becomes our `Ω∞ = −γ̇/2 ẑ`.
 
+mod common;
+
 use std::f64::consts::PI;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -493,11 +495,7 @@ fn sheared_from_lfdems_first_frame_our_run_follows_its_shear_rate() {
     let history = shear_rate_history(D2);
     let mut worst = 0.0f64;
     for &(strain, theirs) in history.iter().filter(|(g, _)| *g > 0.0) {
-        while sim.strain() < strain - 1e-12 {
-            sim.compute().unwrap();
-            let dt = sim.choose_dt();
-            sim.advance(dt, Some(strain));
-        }
+        common::shear_to(&mut sim, strain);
         sim.compute().unwrap();
         let ours = sim.state().rate;
         println!("strain {strain:.2}: γ̇ ours {ours:.4}, LF_DEM {theirs:.4}");

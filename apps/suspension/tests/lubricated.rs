@@ -3,44 +3,18 @@
 //! slows as the 1/h squeeze predicts, stress control hits its target, rotations are left out
 //! when nothing needs them, frames list the lubricating gaps, and resume is bit-identical.
 
+mod common;
+
+use common::{frames, scene as cfg, steps, tmp};
 use std::fs;
-use std::path::{Path, PathBuf};
 use suspension::hydro::{HydroProblem, ResistanceSolver, TensorPair};
 use suspension::lubrication::{g, pair_resistance_delta, pair_stresslet, LubricationLevel};
 use suspension::output::RHEOLOGY_FILE;
 use suspension::space::{Gen, Space};
 use suspension::sparse_hydro::{SolverMethod, SparseSolver};
 use suspension::{
-    frames_io, Config, Dim2, Dim3, Fidelity, Integrator, InteractionKind, RunOptions, Simulation,
+    Config, Dim2, Dim3, Fidelity, Integrator, InteractionKind, RunOptions, Simulation,
 };
-
-fn cfg(dim: usize, n: usize, phi: f64, stress: f64, fidelity: Fidelity) -> Config {
-    Config {
-        dim,
-        particles: n,
-        phi,
-        stress: Some(stress),
-        strain: 0.1,
-        seed: 11,
-        fidelity,
-        ..Config::default()
-    }
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("suspension-lub-{}-{name}", std::process::id()));
-    let _ = fs::remove_dir_all(&d);
-    d
-}
-
-fn steps<S: Space>(sim: &mut Simulation<S>, n: usize, mut check: impl FnMut(&Simulation<S>)) {
-    for _ in 0..n {
-        sim.compute().unwrap();
-        check(sim);
-        let dt = sim.choose_dt();
-        sim.advance(dt, None);
-    }
-}
 
 const LEVELS: [Fidelity; 2] = [Fidelity::Normal, Fidelity::Full];
 
@@ -80,7 +54,7 @@ fn solver_of<S: Space>(s: &Simulation<S>, rotations: bool) -> SparseSolver<S> {
     let mut solver = SparseSolver::<S>::new(SolverMethod::Cholesky, rotations);
     solver
         .prepare(&HydroProblem {
-            radii: &s.radii(),
+            radii: s.radii(),
             pairs: &[],
             tensor_pairs: &s.state().tensor,
         })
@@ -338,10 +312,6 @@ fn rate_control_works_at_full() {
         elapsed += dt;
     }
     assert!((s.strain() - 0.05 * elapsed).abs() < 1e-12);
-}
-
-fn frames(dir: &Path) -> Vec<suspension::Frame> {
-    frames_io::read_run(&dir.join("frames")).unwrap()
 }
 
 #[test]

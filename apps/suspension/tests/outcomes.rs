@@ -2,17 +2,14 @@
 //! control) or stopped by a guard (resumable); what `run.toml`'s directory then says, what
 //! the binary exits with, and what is refused before anything is written.
 
+mod common;
+
+use common::{frames, tmp};
 use std::fs;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 use suspension::output::{CHECKPOINT_FILE, RHEOLOGY_FILE, RUN_TOML};
-use suspension::{frames_io, Config, RunOptions, RunOutcome, RunStatus};
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("suspension-outcome-{}-{name}", std::process::id()));
-    let _ = fs::remove_dir_all(&d);
-    d
-}
+use suspension::{Config, RunOptions, RunOutcome, RunStatus};
 
 /// A 2D scene above frictional jamming (φ_A 0.82 > φ_J^μ ≈ 0.795) at high stress: with seed 1
 /// it jams at strain ≈ 0.044, within the first block of 1000 steps (under a second). The
@@ -51,10 +48,6 @@ fn flowing() -> Config {
 
 fn rows(dir: &Path) -> Vec<u8> {
     fs::read(dir.join(RHEOLOGY_FILE)).unwrap()
-}
-
-fn frames(dir: &Path) -> Vec<suspension::Frame> {
-    frames_io::read_run(&dir.join("frames")).unwrap()
 }
 
 #[test]

@@ -3,43 +3,22 @@
 //! These run at the `drag` level (named explicitly; the lubricated levels are covered by
 //! `tests/lubricated.rs`).
 
+mod common;
+
+use common::{frames, steps, tmp};
 use std::fs;
 use std::path::{Path, PathBuf};
 use suspension::frames_io;
 use suspension::output::{read_rheology, CHECKPOINT_FILE, RHEOLOGY_FILE};
-use suspension::space::{Gen, Space};
+use suspension::space::Gen;
 use suspension::{
     Config, Dim2, Dim3, Frame, FrictionBound, InteractionKind, RunOptions, RunStatus, SimError,
     Simulation,
 };
 
+/// The test's scene at the `drag` level.
 fn cfg(dim: usize, n: usize, phi: f64, stress: f64) -> Config {
-    Config {
-        dim,
-        particles: n,
-        phi,
-        stress: Some(stress),
-        strain: 0.1,
-        seed: 11,
-        fidelity: suspension::Fidelity::Drag,
-        ..Config::default()
-    }
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("suspension-test-{}-{name}", std::process::id()));
-    let _ = fs::remove_dir_all(&d);
-    d
-}
-
-/// Steps a simulation, calling `check` after every compute.
-fn steps<S: Space>(sim: &mut Simulation<S>, n: usize, mut check: impl FnMut(&Simulation<S>)) {
-    for _ in 0..n {
-        sim.compute().unwrap();
-        check(sim);
-        let dt = sim.choose_dt();
-        sim.advance(dt, None);
-    }
+    common::scene(dim, n, phi, stress, suspension::Fidelity::Drag)
 }
 
 #[test]
@@ -175,10 +154,6 @@ fn run_dir(c: &Config, name: &str) -> (PathBuf, suspension::RunSummary) {
     let d = tmp(name);
     let s = suspension::run(c, &d, false).unwrap();
     (d, s)
-}
-
-fn frames(dir: &Path) -> Vec<Frame> {
-    frames_io::read_run(&dir.join("frames")).unwrap()
 }
 
 #[test]
