@@ -639,13 +639,77 @@ impl<S: Space> Simulation<S> {
     fn evaluate(&mut self, stage: Option<SecondStage<'_, S>>) -> Result<(), SimError> {
         let clock = std::time::Instant::now();
         let bx = self.sheared_box();
+        let (mut contacts, gaps) = self.interactions(&bx, stage.as_ref());
+        // The step the springs are implicit over (0: explicit), and the time of the dashpot
+        // `k ā · dashpot` that makes them so: the whole step with euler, a fraction of it in
+        // the stages of the two-stage integrators.
+        let (spring_dt, dashpot) = match &stage {
+            _ if !self.config.implicit_springs => (0.0, 0.0),
+            None => (self.spring_dt, self.spring_dt * self.stage_fraction()),
+            Some(s) => (s.step, s.dashpot),
+        };
+        let mut st = std::mem::replace(&mut self.state, StepState::empty(0));
+        let tensor = self.solve(&mut contacts, &gaps, dashpot, &mut st, clock)?;
+        let (sig0, sig1) = self.stress(&bx, &contacts, &tensor, &st);
+
+        let rate = match self.config.control() {
+            Control::Stress(target) => (target - sig0[(0, 1)]) / sig1[(0, 1)],
+            Control::Rate(r) => r,
+        };
+        if !rate.is_finite() {
+            return Err(SimError::Unstable {
+                strain: self.strain,
+                message: format!("shear rate became {rate}"),
+            });
+        }
+        st.velocity.clear();
+        st.velocity
+            .extend(st.q0.iter().zip(&st.q1).map(|(a, b)| a.axpy(rate, b)));
+        st.rate = rate;
+        st.stress0 = sig0;
+        st.stress1 = sig1;
+        st.stress = sig0 + sig1 * rate;
+        st.relax_rate = contacts
+            .iter()
+            .map(|c| {
+                let reduced = c.ai * c.aj / (c.ai + c.aj);
+                let normal = self.law.kn * c.abar / (c.gamma_n + reduced);
+                let tangential = self.law.kt * c.abar / (c.gamma_t + reduced / 1.75);
+                normal.max(tangential)
+            })
+            .fold(0.0, f64::max);
+        st.spring_dt = spring_dt;
+        st.contacts = contacts;
+        st.gaps = gaps;
+        st.tensor = tensor;
+        let worst = st.max_overlap();
+        let speed = st.max_speed();
+        self.state = st;
+        if !speed.is_finite() || worst > 1.0 {
+            return Err(SimError::Unstable {
+                strain: self.strain,
+                message: format!(
+                    "largest overlap {worst:.3} a, largest speed {speed:.3e}; try a stiffer \
+                     kn or a smaller disp_max"
+                ),
+            });
+        }
+        self.times.total += clock.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    /// The pairs of the current configuration in `bx`: contacts (stretches carried from the
+    /// memory) and, with lubrication, the gaps within range, both in the sorted order of the
+    /// pair list. A second stage takes its springs back along the first stage's motion.
+    fn interactions(
+        &mut self,
+        bx: &PeriodicBox,
+        stage: Option<&SecondStage<'_, S>>,
+    ) -> (Vec<Contact<S>>, Vec<GapPair<S>>) {
         for (p, x) in self.pos3.iter_mut().zip(&self.positions) {
             *p = S::to3(*x);
         }
-        self.neighbors.update(&bx, &self.pos3);
-        let n = self.len();
-
-        // Contacts, in the sorted order of the pair list; stretches carried from the memory.
+        self.neighbors.update(bx, &self.pos3);
         let pos3 = &self.pos3;
         let radii = &self.radii;
         let memory = &self.memory;
@@ -698,15 +762,6 @@ impl<S: Space> Simulation<S> {
                 )))
             })
             .collect();
-        // The step the springs are implicit over (0: explicit), and the time of the dashpot
-        // `k ā · dashpot` that makes them so: the whole step with euler, a fraction of it in
-        // the stages of the two-stage integrators.
-        let implicit = self.config.implicit_springs;
-        let (spring_dt, dashpot) = match &stage {
-            _ if !implicit => (0.0, 0.0),
-            None => (self.spring_dt, self.spring_dt * self.stage_fraction()),
-            Some(s) => (s.step, s.dashpot),
-        };
         let mut contacts: Vec<Contact<S>> = Vec::with_capacity(near.len());
         let mut gaps: Vec<GapPair<S>> = Vec::new();
         for p in near {
@@ -715,7 +770,7 @@ impl<S: Space> Simulation<S> {
                 Near::Gap(g) => gaps.push(g),
             }
         }
-        if let Some(s) = stage.as_ref().filter(|s| s.back > 0.0) {
+        if let Some(s) = stage.filter(|s| s.back > 0.0) {
             // The springs as they were `back` earlier along the first stage's motion (the
             // evaluated stretch itself is kept: the memory update starts from it).
             for c in contacts.iter_mut() {
@@ -728,19 +783,32 @@ impl<S: Space> Simulation<S> {
                 }
             }
         }
+        (contacts, gaps)
+    }
 
+    /// The velocity solves into `st.q0` (answering the springs) and `st.q1` (per unit γ̇),
+    /// with the contacts' dashpots (plus `k ā · dashpot` for implicit springs, written back
+    /// into the contacts) and, with lubrication, the gaps; returns the tensor pairs of the
+    /// `normal`/`full` solve (empty at the drag level). Times its phases from `clock`.
+    fn solve(
+        &mut self,
+        contacts: &mut [Contact<S>],
+        gaps: &[GapPair<S>],
+        dashpot: f64,
+        st: &mut StepState<S>,
+        clock: std::time::Instant,
+    ) -> Result<Vec<TensorPair>, SimError> {
+        let n = self.len();
         // Right-hand sides: springs; imposed flow per unit γ̇.
         let mut rhs0 = vec![Gen::<S>::zero(); n];
-        for c in &contacts {
+        for c in contacts.iter() {
             c.scatter(c.spring_force(), &mut rhs0);
         }
-        let mut st = std::mem::replace(&mut self.state, StepState::empty(0));
         st.q0.resize(n, Gen::zero());
         st.q1.resize(n, Gen::zero());
         let mut rhs1 = vec![Gen::<S>::zero(); n];
-        let mut sig0 = Matrix3::zeros();
-        let mut sig1 = Matrix3::zeros();
-        let tensor = match lub {
+        let law = self.law;
+        match self.lubrication {
             None => {
                 for c in contacts.iter_mut() {
                     let (gn, gt) = law.spring_dashpots(c, dashpot);
@@ -770,21 +838,10 @@ impl<S: Space> Simulation<S> {
                 let s0 = self.solver.solve(&rhs0, &mut st.q0)?;
                 let s1 = self.solver.solve(&rhs1, &mut st.q1)?;
                 st.iterations = s0.iterations + s1.iterations;
-                // Contact stress: springs + dashpots.
-                for c in &contacts {
-                    let v0 = relative_velocity::<S>(c.n, c.ai, c.aj, &st.q0[c.i], &st.q0[c.j]);
-                    let v1 = relative_velocity::<S>(c.n, c.ai, c.aj, &st.q1[c.i], &st.q1[c.j])
-                        + c.affine;
-                    let f0 = c.spring_force() + c.dashpot_force(v0);
-                    let f1 = c.dashpot_force(v1);
-                    let r = S::to3(c.r);
-                    add_sym(&mut sig0, r, S::to3(f0));
-                    add_sym(&mut sig1, r, S::to3(f1));
-                }
-                Vec::new()
+                Ok(Vec::new())
             }
             Some(l) => {
-                let tensor = tensor_pairs(&l, &mut contacts, &gaps, &law, dashpot);
+                let tensor = tensor_pairs(&l, contacts, gaps, &law, dashpot);
                 let t1 = clock.elapsed().as_secs_f64();
                 self.solver.prepare(&HydroProblem {
                     radii: &self.radii,
@@ -801,21 +858,47 @@ impl<S: Space> Simulation<S> {
                 self.times.prepare += t2 - t1;
                 self.times.solve += t3 - t2;
                 st.iterations = s0.iterations + s1.iterations;
-                // Contact stress: springs + the tensor dashpots (the gaps' stress is their
-                // stresslets, below).
-                for (c, tp) in contacts.iter().zip(&tensor) {
-                    let f0 = tp.forces::<S>(&st.q0[c.i], &st.q0[c.j], 0.0);
-                    let f1 = tp.forces::<S>(&st.q1[c.i], &st.q1[c.j], 1.0);
-                    let r = S::to3(c.r);
-                    let spring = Vector3::from(S::to3(c.spring_force()));
-                    add_sym(&mut sig0, r, (spring + f0[0]).into());
-                    add_sym(&mut sig1, r, f1[0].into());
-                }
-                tensor
+                Ok(tensor)
             }
-        };
+        }
+    }
 
-        // Stress: contacts (above), hydrodynamic stresslets, solvent.
+    /// The stress `(Σ0, Σ1)` of the velocities solved in `st` (σ0 units; Σ1 per unit γ̇,
+    /// solvent included): contacts, hydrodynamic stresslets, the one-body stresslet.
+    fn stress(
+        &self,
+        bx: &PeriodicBox,
+        contacts: &[Contact<S>],
+        tensor: &[TensorPair],
+        st: &StepState<S>,
+    ) -> (Matrix3<f64>, Matrix3<f64>) {
+        let mut sig0 = Matrix3::zeros();
+        let mut sig1 = Matrix3::zeros();
+        if self.lubrication.is_none() {
+            // Contact stress: springs + dashpots.
+            for c in contacts {
+                let v0 = relative_velocity::<S>(c.n, c.ai, c.aj, &st.q0[c.i], &st.q0[c.j]);
+                let v1 =
+                    relative_velocity::<S>(c.n, c.ai, c.aj, &st.q1[c.i], &st.q1[c.j]) + c.affine;
+                let f0 = c.spring_force() + c.dashpot_force(v0);
+                let f1 = c.dashpot_force(v1);
+                let r = S::to3(c.r);
+                add_sym(&mut sig0, r, S::to3(f0));
+                add_sym(&mut sig1, r, S::to3(f1));
+            }
+        } else {
+            // Contact stress: springs + the tensor dashpots (the gaps' stress is their
+            // stresslets, below).
+            for (c, tp) in contacts.iter().zip(tensor) {
+                let f0 = tp.forces::<S>(&st.q0[c.i], &st.q0[c.j], 0.0);
+                let f1 = tp.forces::<S>(&st.q1[c.i], &st.q1[c.j], 1.0);
+                let r = S::to3(c.r);
+                let spring = Vector3::from(S::to3(c.spring_force()));
+                add_sym(&mut sig0, r, (spring + f0[0]).into());
+                add_sym(&mut sig1, r, f1[0].into());
+            }
+        }
+        // Hydrodynamic stresslets, solvent.
         let volume = bx.volume();
         let scale = 6.0 * PI / volume;
         sig0 += self.solver.stresslet_sum(&st.q0, 0.0);
@@ -831,51 +914,7 @@ impl<S: Space> Simulation<S> {
         // Solvent: 2 η0 E∞, i.e. σ_xy = γ̇ in σ0 units.
         sig1[(0, 1)] += 1.0;
         sig1[(1, 0)] += 1.0;
-
-        let rate = match self.config.control() {
-            Control::Stress(target) => (target - sig0[(0, 1)]) / sig1[(0, 1)],
-            Control::Rate(r) => r,
-        };
-        if !rate.is_finite() {
-            return Err(SimError::Unstable {
-                strain: self.strain,
-                message: format!("shear rate became {rate}"),
-            });
-        }
-        st.velocity.clear();
-        st.velocity
-            .extend(st.q0.iter().zip(&st.q1).map(|(a, b)| a.axpy(rate, b)));
-        st.rate = rate;
-        st.stress0 = sig0;
-        st.stress1 = sig1;
-        st.stress = sig0 + sig1 * rate;
-        st.relax_rate = contacts
-            .iter()
-            .map(|c| {
-                let reduced = c.ai * c.aj / (c.ai + c.aj);
-                let normal = self.law.kn * c.abar / (c.gamma_n + reduced);
-                let tangential = self.law.kt * c.abar / (c.gamma_t + reduced / 1.75);
-                normal.max(tangential)
-            })
-            .fold(0.0, f64::max);
-        st.spring_dt = spring_dt;
-        st.contacts = contacts;
-        st.gaps = gaps;
-        st.tensor = tensor;
-        let worst = st.max_overlap();
-        let speed = st.max_speed();
-        self.state = st;
-        if !speed.is_finite() || worst > 1.0 {
-            return Err(SimError::Unstable {
-                strain: self.strain,
-                message: format!(
-                    "largest overlap {worst:.3} a, largest speed {speed:.3e}; try a stiffer \
-                     kn or a smaller disp_max"
-                ),
-            });
-        }
-        self.times.total += clock.elapsed().as_secs_f64();
-        Ok(())
+        (sig0, sig1)
     }
 
     /// The time step for the state last computed: the largest non-affine displacement and the
