@@ -24,12 +24,15 @@ use crate::init::{initial, LARGE};
 use crate::lubrication::{
     contact_dashpot, pair_resistance_delta, pair_stresslet, DashpotModel, LubricationLevel,
 };
+use crate::output::BlockStart;
+use crate::run::JamWatch;
 use crate::space::{Gen, Space};
 use crate::sparse_hydro::SparseSolver;
 use graph_persistence::PeriodicBox;
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 use std::f64::consts::PI;
+use std::time::Instant;
 
 /// A pair with an open gap inside the lubrication range, `0 ≤ ξ < ξ_max`.
 #[derive(Clone, Copy, Debug)]
@@ -108,6 +111,48 @@ pub struct PhaseTimes {
     pub solve: f64,
     /// The whole of `compute` (the three above plus stress, shear rate and bookkeeping).
     pub total: f64,
+}
+
+/// What [`Simulation::advance_to`] tells its callback.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Event {
+    /// The state was just computed (before the step from it).
+    Computed,
+    /// The state just computed is at the next frame's strain (right after its `Computed`).
+    Frame,
+    /// A step was just taken; its end is not computed yet (what a checkpoint keeps).
+    /// `jam_block`: the start of the jamming test's block under way.
+    Stepped {
+        /// [`JamWatch::block_start`] of the guards' watch.
+        jam_block: Option<BlockStart>,
+    },
+}
+
+/// Why [`Simulation::advance_to`] returned.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stop {
+    /// The end strain was reached.
+    End,
+    /// The guards' [`JamWatch`] closed a jammed block.
+    Jammed,
+    /// `max_steps` or `max_wall`, short of the end strain.
+    Guard,
+    /// The step count reached `halt_at_step`.
+    Halted,
+}
+
+/// What ends [`Simulation::advance_to`] before its end strain.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Guards {
+    /// The jamming test, observed after every step (its block carries over calls).
+    pub jam: Option<JamWatch>,
+    /// Stop after this many steps of the call (short of the end strain).
+    pub max_steps: Option<u64>,
+    /// Stop after this many seconds of the call (short of the end strain).
+    pub max_wall: Option<f64>,
+    /// Stop once the step count reaches this, wherever the strain is (ahead of the jamming
+    /// test and the other guards).
+    pub halt_at_step: Option<u64>,
 }
 
 /// The flow's strain rate per unit γ̇ for `u∞ = γ̇ y x̂`.
@@ -257,35 +302,35 @@ impl<S: Space> StepState<S> {
 /// The full dynamical state of a run (what a checkpoint holds) and its machinery.
 pub struct Simulation<S: Space> {
     /// Resolved configuration.
-    pub config: Config,
+    config: Config,
     /// Contact law.
-    pub law: ContactLaw,
+    law: ContactLaw,
     /// Radii.
-    pub radii: Vec<f64>,
+    radii: Vec<f64>,
     /// Positions in the primary cell.
-    pub positions: Vec<S::Vector>,
+    positions: Vec<S::Vector>,
     /// Orientations.
-    pub orientations: Vec<S::Orientation>,
+    orientations: Vec<S::Orientation>,
     /// Unsheared box.
-    pub box0: PeriodicBox,
+    box0: PeriodicBox,
     /// Accumulated strain γ.
-    pub strain: f64,
+    strain: f64,
     /// Time (units 6πη0a²/F0).
-    pub time: f64,
+    time: f64,
     /// Steps taken.
-    pub step: u64,
+    step: u64,
     /// Tangential stretches of the frictional contacts, sorted by `(i, j)`.
-    pub memory: Vec<ContactMemory<S>>,
+    memory: Vec<ContactMemory<S>>,
     /// Results of the last [`Simulation::compute`].
-    pub state: StepState<S>,
+    state: StepState<S>,
     /// Lubrication treatment (`None` at the drag level).
-    pub lubrication: Option<LubricationSetup>,
+    lubrication: Option<LubricationSetup>,
     /// Accumulated phase timings of `compute`.
-    pub times: PhaseTimes,
+    times: PhaseTimes,
     /// With `implicit_springs`: the step the next [`Simulation::compute`] makes the springs
     /// implicit over (the displacement-limited step of the last state; 0 before the first
     /// step, which is explicit). The step then taken is at most this long.
-    pub spring_dt: f64,
+    spring_dt: f64,
     neighbors: NeighborList,
     solver: Box<dyn ResistanceSolver<S>>,
     pos3: Vec<[f64; 3]>,
@@ -499,6 +544,81 @@ impl<S: Space> Simulation<S> {
         self.radii.is_empty()
     }
 
+    /// Resolved configuration.
+    pub fn config(&self) -> &Config {
+        &self.config
+    }
+
+    /// Contact law.
+    pub fn law(&self) -> &ContactLaw {
+        &self.law
+    }
+
+    /// Radii.
+    pub fn radii(&self) -> &[f64] {
+        &self.radii
+    }
+
+    /// Positions in the primary cell.
+    pub fn positions(&self) -> &[S::Vector] {
+        &self.positions
+    }
+
+    /// Orientations.
+    pub fn orientations(&self) -> &[S::Orientation] {
+        &self.orientations
+    }
+
+    /// The box at zero strain.
+    pub fn unsheared_box(&self) -> PeriodicBox {
+        self.box0
+    }
+
+    /// Accumulated strain γ.
+    pub fn strain(&self) -> f64 {
+        self.strain
+    }
+
+    /// Time (units 6πη0a²/F0).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.step
+    }
+
+    /// Tangential stretches of the frictional contacts, sorted by `(i, j)`.
+    pub fn memory(&self) -> &[ContactMemory<S>] {
+        &self.memory
+    }
+
+    /// Results of the last evaluation ([`Simulation::compute`], or a step's second stage).
+    pub fn state(&self) -> &StepState<S> {
+        &self.state
+    }
+
+    /// Lubrication treatment (`None` at the drag level).
+    pub fn lubrication(&self) -> Option<LubricationSetup> {
+        self.lubrication
+    }
+
+    /// Accumulated phase timings of `compute`.
+    pub fn times(&self) -> PhaseTimes {
+        self.times
+    }
+
+    /// The step the next evaluation makes the springs implicit over (`implicit_springs`).
+    pub fn spring_dt(&self) -> f64 {
+        self.spring_dt
+    }
+
+    /// Sets [`Simulation::spring_dt`] (restored from a checkpoint, as [`Simulation::set_guesses`]).
+    pub fn set_spring_dt(&mut self, dt: f64) {
+        self.spring_dt = dt;
+    }
+
     /// The resistance solver (for residual checks).
     pub fn solver(&self) -> &dyn ResistanceSolver<S> {
         self.solver.as_ref()
@@ -519,13 +639,77 @@ impl<S: Space> Simulation<S> {
     fn evaluate(&mut self, stage: Option<SecondStage<'_, S>>) -> Result<(), SimError> {
         let clock = std::time::Instant::now();
         let bx = self.sheared_box();
+        let (mut contacts, gaps) = self.interactions(&bx, stage.as_ref());
+        // The step the springs are implicit over (0: explicit), and the time of the dashpot
+        // `k ā · dashpot` that makes them so: the whole step with euler, a fraction of it in
+        // the stages of the two-stage integrators.
+        let (spring_dt, dashpot) = match &stage {
+            _ if !self.config.implicit_springs => (0.0, 0.0),
+            None => (self.spring_dt, self.spring_dt * self.stage_fraction()),
+            Some(s) => (s.step, s.dashpot),
+        };
+        let mut st = std::mem::replace(&mut self.state, StepState::empty(0));
+        let tensor = self.solve(&mut contacts, &gaps, dashpot, &mut st, clock)?;
+        let (sig0, sig1) = self.stress(&bx, &contacts, &tensor, &st);
+
+        let rate = match self.config.control() {
+            Control::Stress(target) => (target - sig0[(0, 1)]) / sig1[(0, 1)],
+            Control::Rate(r) => r,
+        };
+        if !rate.is_finite() {
+            return Err(SimError::Unstable {
+                strain: self.strain,
+                message: format!("shear rate became {rate}"),
+            });
+        }
+        st.velocity.clear();
+        st.velocity
+            .extend(st.q0.iter().zip(&st.q1).map(|(a, b)| a.axpy(rate, b)));
+        st.rate = rate;
+        st.stress0 = sig0;
+        st.stress1 = sig1;
+        st.stress = sig0 + sig1 * rate;
+        st.relax_rate = contacts
+            .iter()
+            .map(|c| {
+                let reduced = c.ai * c.aj / (c.ai + c.aj);
+                let normal = self.law.kn * c.abar / (c.gamma_n + reduced);
+                let tangential = self.law.kt * c.abar / (c.gamma_t + reduced / 1.75);
+                normal.max(tangential)
+            })
+            .fold(0.0, f64::max);
+        st.spring_dt = spring_dt;
+        st.contacts = contacts;
+        st.gaps = gaps;
+        st.tensor = tensor;
+        let worst = st.max_overlap();
+        let speed = st.max_speed();
+        self.state = st;
+        if !speed.is_finite() || worst > 1.0 {
+            return Err(SimError::Unstable {
+                strain: self.strain,
+                message: format!(
+                    "largest overlap {worst:.3} a, largest speed {speed:.3e}; try a stiffer \
+                     kn or a smaller disp_max"
+                ),
+            });
+        }
+        self.times.total += clock.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    /// The pairs of the current configuration in `bx`: contacts (stretches carried from the
+    /// memory) and, with lubrication, the gaps within range, both in the sorted order of the
+    /// pair list. A second stage takes its springs back along the first stage's motion.
+    fn interactions(
+        &mut self,
+        bx: &PeriodicBox,
+        stage: Option<&SecondStage<'_, S>>,
+    ) -> (Vec<Contact<S>>, Vec<GapPair<S>>) {
         for (p, x) in self.pos3.iter_mut().zip(&self.positions) {
             *p = S::to3(*x);
         }
-        self.neighbors.update(&bx, &self.pos3);
-        let n = self.len();
-
-        // Contacts, in the sorted order of the pair list; stretches carried from the memory.
+        self.neighbors.update(bx, &self.pos3);
         let pos3 = &self.pos3;
         let radii = &self.radii;
         let memory = &self.memory;
@@ -578,15 +762,6 @@ impl<S: Space> Simulation<S> {
                 )))
             })
             .collect();
-        // The step the springs are implicit over (0: explicit), and the time of the dashpot
-        // `k ā · dashpot` that makes them so: the whole step with euler, a fraction of it in
-        // the stages of the two-stage integrators.
-        let implicit = self.config.implicit_springs;
-        let (spring_dt, dashpot) = match &stage {
-            _ if !implicit => (0.0, 0.0),
-            None => (self.spring_dt, self.spring_dt * self.stage_fraction()),
-            Some(s) => (s.step, s.dashpot),
-        };
         let mut contacts: Vec<Contact<S>> = Vec::with_capacity(near.len());
         let mut gaps: Vec<GapPair<S>> = Vec::new();
         for p in near {
@@ -595,7 +770,7 @@ impl<S: Space> Simulation<S> {
                 Near::Gap(g) => gaps.push(g),
             }
         }
-        if let Some(s) = stage.as_ref().filter(|s| s.back > 0.0) {
+        if let Some(s) = stage.filter(|s| s.back > 0.0) {
             // The springs as they were `back` earlier along the first stage's motion (the
             // evaluated stretch itself is kept: the memory update starts from it).
             for c in contacts.iter_mut() {
@@ -608,19 +783,32 @@ impl<S: Space> Simulation<S> {
                 }
             }
         }
+        (contacts, gaps)
+    }
 
+    /// The velocity solves into `st.q0` (answering the springs) and `st.q1` (per unit γ̇),
+    /// with the contacts' dashpots (plus `k ā · dashpot` for implicit springs, written back
+    /// into the contacts) and, with lubrication, the gaps; returns the tensor pairs of the
+    /// `normal`/`full` solve (empty at the drag level). Times its phases from `clock`.
+    fn solve(
+        &mut self,
+        contacts: &mut [Contact<S>],
+        gaps: &[GapPair<S>],
+        dashpot: f64,
+        st: &mut StepState<S>,
+        clock: std::time::Instant,
+    ) -> Result<Vec<TensorPair>, SimError> {
+        let n = self.len();
         // Right-hand sides: springs; imposed flow per unit γ̇.
         let mut rhs0 = vec![Gen::<S>::zero(); n];
-        for c in &contacts {
+        for c in contacts.iter() {
             c.scatter(c.spring_force(), &mut rhs0);
         }
-        let mut st = std::mem::replace(&mut self.state, StepState::empty(0));
         st.q0.resize(n, Gen::zero());
         st.q1.resize(n, Gen::zero());
         let mut rhs1 = vec![Gen::<S>::zero(); n];
-        let mut sig0 = Matrix3::zeros();
-        let mut sig1 = Matrix3::zeros();
-        let tensor = match lub {
+        let law = self.law;
+        match self.lubrication {
             None => {
                 for c in contacts.iter_mut() {
                     let (gn, gt) = law.spring_dashpots(c, dashpot);
@@ -650,21 +838,10 @@ impl<S: Space> Simulation<S> {
                 let s0 = self.solver.solve(&rhs0, &mut st.q0)?;
                 let s1 = self.solver.solve(&rhs1, &mut st.q1)?;
                 st.iterations = s0.iterations + s1.iterations;
-                // Contact stress: springs + dashpots.
-                for c in &contacts {
-                    let v0 = relative_velocity::<S>(c.n, c.ai, c.aj, &st.q0[c.i], &st.q0[c.j]);
-                    let v1 = relative_velocity::<S>(c.n, c.ai, c.aj, &st.q1[c.i], &st.q1[c.j])
-                        + c.affine;
-                    let f0 = c.spring_force() + c.dashpot_force(v0);
-                    let f1 = c.dashpot_force(v1);
-                    let r = S::to3(c.r);
-                    add_sym(&mut sig0, r, S::to3(f0));
-                    add_sym(&mut sig1, r, S::to3(f1));
-                }
-                Vec::new()
+                Ok(Vec::new())
             }
             Some(l) => {
-                let tensor = tensor_pairs(&l, &mut contacts, &gaps, &law, dashpot);
+                let tensor = tensor_pairs(&l, contacts, gaps, &law, dashpot);
                 let t1 = clock.elapsed().as_secs_f64();
                 self.solver.prepare(&HydroProblem {
                     radii: &self.radii,
@@ -681,21 +858,47 @@ impl<S: Space> Simulation<S> {
                 self.times.prepare += t2 - t1;
                 self.times.solve += t3 - t2;
                 st.iterations = s0.iterations + s1.iterations;
-                // Contact stress: springs + the tensor dashpots (the gaps' stress is their
-                // stresslets, below).
-                for (c, tp) in contacts.iter().zip(&tensor) {
-                    let f0 = tp.forces::<S>(&st.q0[c.i], &st.q0[c.j], 0.0);
-                    let f1 = tp.forces::<S>(&st.q1[c.i], &st.q1[c.j], 1.0);
-                    let r = S::to3(c.r);
-                    let spring = Vector3::from(S::to3(c.spring_force()));
-                    add_sym(&mut sig0, r, (spring + f0[0]).into());
-                    add_sym(&mut sig1, r, f1[0].into());
-                }
-                tensor
+                Ok(tensor)
             }
-        };
+        }
+    }
 
-        // Stress: contacts (above), hydrodynamic stresslets, solvent.
+    /// The stress `(Σ0, Σ1)` of the velocities solved in `st` (σ0 units; Σ1 per unit γ̇,
+    /// solvent included): contacts, hydrodynamic stresslets, the one-body stresslet.
+    fn stress(
+        &self,
+        bx: &PeriodicBox,
+        contacts: &[Contact<S>],
+        tensor: &[TensorPair],
+        st: &StepState<S>,
+    ) -> (Matrix3<f64>, Matrix3<f64>) {
+        let mut sig0 = Matrix3::zeros();
+        let mut sig1 = Matrix3::zeros();
+        if self.lubrication.is_none() {
+            // Contact stress: springs + dashpots.
+            for c in contacts {
+                let v0 = relative_velocity::<S>(c.n, c.ai, c.aj, &st.q0[c.i], &st.q0[c.j]);
+                let v1 =
+                    relative_velocity::<S>(c.n, c.ai, c.aj, &st.q1[c.i], &st.q1[c.j]) + c.affine;
+                let f0 = c.spring_force() + c.dashpot_force(v0);
+                let f1 = c.dashpot_force(v1);
+                let r = S::to3(c.r);
+                add_sym(&mut sig0, r, S::to3(f0));
+                add_sym(&mut sig1, r, S::to3(f1));
+            }
+        } else {
+            // Contact stress: springs + the tensor dashpots (the gaps' stress is their
+            // stresslets, below).
+            for (c, tp) in contacts.iter().zip(tensor) {
+                let f0 = tp.forces::<S>(&st.q0[c.i], &st.q0[c.j], 0.0);
+                let f1 = tp.forces::<S>(&st.q1[c.i], &st.q1[c.j], 1.0);
+                let r = S::to3(c.r);
+                let spring = Vector3::from(S::to3(c.spring_force()));
+                add_sym(&mut sig0, r, (spring + f0[0]).into());
+                add_sym(&mut sig1, r, f1[0].into());
+            }
+        }
+        // Hydrodynamic stresslets, solvent.
         let volume = bx.volume();
         let scale = 6.0 * PI / volume;
         sig0 += self.solver.stresslet_sum(&st.q0, 0.0);
@@ -711,51 +914,7 @@ impl<S: Space> Simulation<S> {
         // Solvent: 2 η0 E∞, i.e. σ_xy = γ̇ in σ0 units.
         sig1[(0, 1)] += 1.0;
         sig1[(1, 0)] += 1.0;
-
-        let rate = match self.config.control() {
-            Control::Stress(target) => (target - sig0[(0, 1)]) / sig1[(0, 1)],
-            Control::Rate(r) => r,
-        };
-        if !rate.is_finite() {
-            return Err(SimError::Unstable {
-                strain: self.strain,
-                message: format!("shear rate became {rate}"),
-            });
-        }
-        st.velocity.clear();
-        st.velocity
-            .extend(st.q0.iter().zip(&st.q1).map(|(a, b)| a.axpy(rate, b)));
-        st.rate = rate;
-        st.stress0 = sig0;
-        st.stress1 = sig1;
-        st.stress = sig0 + sig1 * rate;
-        st.relax_rate = contacts
-            .iter()
-            .map(|c| {
-                let reduced = c.ai * c.aj / (c.ai + c.aj);
-                let normal = self.law.kn * c.abar / (c.gamma_n + reduced);
-                let tangential = self.law.kt * c.abar / (c.gamma_t + reduced / 1.75);
-                normal.max(tangential)
-            })
-            .fold(0.0, f64::max);
-        st.spring_dt = spring_dt;
-        st.contacts = contacts;
-        st.gaps = gaps;
-        st.tensor = tensor;
-        let worst = st.max_overlap();
-        let speed = st.max_speed();
-        self.state = st;
-        if !speed.is_finite() || worst > 1.0 {
-            return Err(SimError::Unstable {
-                strain: self.strain,
-                message: format!(
-                    "largest overlap {worst:.3} a, largest speed {speed:.3e}; try a stiffer \
-                     kn or a smaller disp_max"
-                ),
-            });
-        }
-        self.times.total += clock.elapsed().as_secs_f64();
-        Ok(())
+        (sig0, sig1)
     }
 
     /// The time step for the state last computed: the largest non-affine displacement and the
@@ -835,6 +994,68 @@ impl<S: Space> Simulation<S> {
             Integrator::Heun => self.two_stage(dt, land_on, Tableau::HEUN),
             Integrator::Midpoint => self.two_stage(dt, land_on, Tableau::MIDPOINT),
         }
+    }
+
+    /// Shears to strain `end` (landing there), one [`Simulation::step`] of the configured
+    /// integrator per state computed, telling `on` of each [`Event`], until the end or a
+    /// [`Stop`] of the `guards`. A frame is due where the strain reaches the next of `frames`
+    /// (increasing strains, each landed on; to round-off, relative beyond unit strain). While
+    /// frames remain, the end state is computed as well, and is a frame if one is due there.
+    pub fn advance_to<E: From<SimError>>(
+        &mut self,
+        end: f64,
+        frames: impl IntoIterator<Item = f64>,
+        guards: &mut Guards,
+        mut on: impl FnMut(&mut Self, Event) -> Result<(), E>,
+    ) -> Result<Stop, E> {
+        let started = Instant::now();
+        let first_step = self.step;
+        let mut frames = frames.into_iter();
+        let mut next = frames.next();
+        let due = |strain: f64, next: Option<f64>| {
+            next.is_some_and(|f| strain >= f - 1e-9 * f.abs().max(1.0))
+        };
+        while self.strain < end - 1e-12 {
+            self.compute()?;
+            on(self, Event::Computed)?;
+            if due(self.strain, next) {
+                on(self, Event::Frame)?;
+                next = frames.next();
+            }
+            let target = next.map_or(end, |f| f.min(end));
+            let dt = self.choose_dt();
+            self.step(dt, Some(target))?;
+            let jammed = guards
+                .jam
+                .as_mut()
+                .is_some_and(|w| w.observe(self.step, self.time, self.strain));
+            let jam_block = guards.jam.and_then(|w| w.block_start());
+            on(self, Event::Stepped { jam_block })?;
+            if guards.halt_at_step.is_some_and(|m| self.step >= m) {
+                return Ok(Stop::Halted);
+            }
+            if jammed {
+                return Ok(Stop::Jammed);
+            }
+            // A guard ends the call only short of the end (the next step would reach it).
+            let guarded = guards
+                .max_steps
+                .is_some_and(|m| self.step - first_step >= m)
+                || guards
+                    .max_wall
+                    .is_some_and(|m| started.elapsed().as_secs_f64() >= m);
+            if guarded && self.strain < end - 1e-12 {
+                return Ok(Stop::Guard);
+            }
+        }
+        if next.is_some() {
+            self.compute()?;
+            on(self, Event::Computed)?;
+            if due(self.strain, next) {
+                on(self, Event::Frame)?;
+            }
+        }
+        Ok(Stop::End)
     }
 
     /// The fraction of the predicted step over which the first evaluation of a step makes the
