@@ -324,30 +324,7 @@ fn compute<'g>(
     options: &Options,
     want_cycles: bool,
 ) -> Result<(Persistence, Option<Cycles<'g>>), PersistenceError> {
-    let order = options.order;
-    let sign = order.sign();
-    let limit_key = match order {
-        Order::Superlevel => {
-            if options.floor.is_nan() || options.floor == f64::INFINITY {
-                return Err(PersistenceError::BadLimit {
-                    name: "floor",
-                    value: options.floor,
-                    allowed: "-inf",
-                });
-            }
-            -options.floor
-        }
-        Order::Sublevel => {
-            if options.ceiling.is_nan() || options.ceiling == f64::NEG_INFINITY {
-                return Err(PersistenceError::BadLimit {
-                    name: "ceiling",
-                    value: options.ceiling,
-                    allowed: "+inf",
-                });
-            }
-            options.ceiling
-        }
-    };
+    let limit_key = limit_key(options)?;
     let periodic = options.boundary == Boundary::Periodic;
     if periodic && graph.shift_dim() == 0 {
         return Err(PersistenceError::NotPeriodic);
@@ -362,8 +339,114 @@ fn compute<'g>(
     {
         return Ok((plain(graph, options, limit_key)?, None));
     }
+    let sign = options.order.sign();
+    let (sorted, cut_edges) = select_edges(graph, sign, limit_key, periodic);
+    let excluded_edges = edges.len() - cut_edges - sorted.len();
+    let births = vertex_births(graph, &sorted, options.order, limit_key)?;
+    let mut pass = union_find_pass(graph, &sorted, &births, options, want_cycles)?;
+    drop(births);
 
-    // Select and sort the edges of the complex.
+    let end = filtration_end(options, || {
+        let last_edge = sorted.last().map(|&(_, k)| sign * edges[k as usize].weight);
+        let last_vertex = (0..n)
+            .map(|v| pass.uf.birth(v))
+            .filter(|k| k.is_finite())
+            .fold(None, |m: Option<f64>, k| Some(m.map_or(k, |m| m.max(k))));
+        (last_edge, last_vertex)
+    });
+
+    // Triangles: loops may die; voids may be born.
+    let mut tri = options.triangles.then(|| {
+        let positive: Vec<u32> = pass.loops.iter().map(|l| l.rank).collect();
+        triangles::reduce(graph, &sorted, &positive, periodic, want_cycles)
+    });
+    let (d1, d1_loops) = loop_diagram(
+        &sorted,
+        &pass.loops,
+        tri.as_ref(),
+        options,
+        graph.shift_dim(),
+        want_cycles,
+    );
+    sort_pairs(&mut pass.d0, sign);
+    let cycles =
+        want_cycles.then(|| representative_cycles(graph, &sorted, &pass, &d1_loops, tri.as_mut()));
+    let mut diagrams = vec![
+        Diagram {
+            dimension: 0,
+            pairs: pass.d0,
+        },
+        Diagram {
+            dimension: 1,
+            pairs: d1,
+        },
+    ];
+    if let Some(t) = &tri {
+        diagrams.push(Diagram {
+            dimension: 2,
+            pairs: void_diagram(&sorted, &t.voids, sign),
+        });
+    }
+    let p = Persistence {
+        order: options.order,
+        boundary: options.boundary,
+        end,
+        vertices: n,
+        edges: sorted.len(),
+        excluded_edges,
+        cut_edges,
+        triangles: tri.as_ref().map_or(0, |t| t.count),
+        diagrams,
+        spanning: periodic.then(|| pass.span.finish()),
+    };
+    Ok((p, cycles))
+}
+
+/// The largest key in the complex, from the floor or the ceiling: checked before anything
+/// else, so that a bad limit is refused whatever the graph.
+fn limit_key(options: &Options) -> Result<f64, PersistenceError> {
+    match options.order {
+        Order::Superlevel => {
+            if options.floor.is_nan() || options.floor == f64::INFINITY {
+                return Err(PersistenceError::BadLimit {
+                    name: "floor",
+                    value: options.floor,
+                    allowed: "-inf",
+                });
+            }
+            Ok(-options.floor)
+        }
+        Order::Sublevel => {
+            if options.ceiling.is_nan() || options.ceiling == f64::NEG_INFINITY {
+                return Err(PersistenceError::BadLimit {
+                    name: "ceiling",
+                    value: options.ceiling,
+                    allowed: "+inf",
+                });
+            }
+            Ok(options.ceiling)
+        }
+    }
+}
+
+/// The per-vertex tables of `n` vertices, `bytes_per_vertex` each, could not be allocated.
+fn too_large(n: usize, bytes_per_vertex: usize) -> PersistenceError {
+    PersistenceError::TooLarge {
+        vertices: n,
+        bytes: n.saturating_mul(bytes_per_vertex),
+    }
+}
+
+/// The edges of the complex as sort records `(key, edge index)` in filtration order, and the
+/// number of edges cut at the boundary (open only). Its own phase because every later one
+/// (the union-find pass, the triangles, the diagrams) reads the edges by rank in this order.
+fn select_edges(
+    graph: &WeightedGraph,
+    sign: f64,
+    limit_key: f64,
+    periodic: bool,
+) -> (Vec<(u64, u32)>, usize) {
+    let edges = graph.edges();
     let cut_edges = if periodic {
         0
     } else {
@@ -376,21 +459,32 @@ fn compute<'g>(
                 .then(|| (crate::sort::sortable(key), k as u32))
         })
     });
-    let excluded_edges = edges.len() - cut_edges - sorted.len();
-    // The sort records hold the keys themselves: no trip back to the edges for them.
-    let key_of = |rank: usize| crate::sort::unsortable(sorted[rank].0);
+    (sorted, cut_edges)
+}
 
-    // Vertex entry keys: explicit, or +∞ (= not yet entered) until the first edge.
-    let too_large = |bytes_per_vertex: usize| PersistenceError::TooLarge {
-        vertices: n,
-        bytes: n.saturating_mul(bytes_per_vertex),
-    };
-    let mut births = try_filled(n, f64::INFINITY).ok_or_else(|| too_large(8))?;
+/// The key of the edge of rank `rank`: the sort records hold the keys themselves, so there is
+/// no trip back to the edges for them.
+fn key_at(sorted: &[(u64, u32)], rank: u32) -> f64 {
+    crate::sort::unsortable(sorted[rank as usize].0)
+}
+
+/// Vertex entry keys: explicit, or `+∞` (not yet entered) until the first edge. Separate from
+/// the pass because explicit values are checked against every edge before it starts.
+fn vertex_births(
+    graph: &WeightedGraph,
+    sorted: &[(u64, u32)],
+    order: Order,
+    limit_key: f64,
+) -> Result<Vec<f64>, PersistenceError> {
+    let n = graph.vertex_count();
+    let sign = order.sign();
+    let edges = graph.edges();
+    let mut births = try_filled(n, f64::INFINITY).ok_or_else(|| too_large(n, 8))?;
     if let Some(values) = graph.vertex_values() {
         for (v, &x) in values.iter().enumerate() {
             births[v] = sign * x;
         }
-        for &(_, k) in &sorted {
+        for &(_, k) in sorted {
             let e = &edges[k as usize];
             let key = sign * e.weight;
             for v in [e.u, e.v] {
@@ -412,24 +506,52 @@ fn compute<'g>(
             }
         }
     }
+    Ok(births)
+}
 
-    let mut uf = UnionFind::try_new(&births, periodic)
-        .ok_or_else(|| too_large(if periodic { 28 } else { 16 }))?;
+/// What the union-find pass leaves for the later phases.
+struct Pass {
+    uf: UnionFind,
+    /// Dimension 0, deaths in filtration order, then the essential classes.
+    d0: Vec<PersistencePair>,
+    /// The loop births in filtration order.
+    loops: Vec<LoopBirth>,
+    /// The spanning forest (with `cycles` only).
+    tree_edges: Vec<u32>,
+    /// With `cycles`: loops whose fundamental cycle winds by a winding the component already
+    /// holds, and that winding as a combination of earlier (winding) loops.
+    contractible: HashMap<u32, Combination>,
+    span: SpanningTracker,
+}
+
+/// Dimension 0 and the loop births: one pass of the union-find over the sorted edges, with
+/// the elder rule, and on the torus the offsets in the cover and each component's winding
+/// lattice. Its own phase because it is the one that reads the per-vertex tables at random,
+/// the cost of the whole filtration on large graphs.
+fn union_find_pass(
+    graph: &WeightedGraph,
+    sorted: &[(u64, u32)],
+    births: &[f64],
+    options: &Options,
+    want_cycles: bool,
+) -> Result<Pass, PersistenceError> {
+    let n = graph.vertex_count();
+    let edges = graph.edges();
+    let sign = options.order.sign();
+    let periodic = options.boundary == Boundary::Periodic;
+    let mut uf = UnionFind::try_new(births, periodic)
+        .ok_or_else(|| too_large(n, if periodic { 28 } else { 16 }))?;
     let to_value = |key: f64| sign * key;
-    let keep = |b: f64, d: Option<f64>| options.keep_zero || d != Some(b);
+    let keep = |b: f64, d: f64| options.keep_zero || d != b;
     // Dimension 0 in filtration order of deaths; the essential classes are appended below.
     let mut d0: Vec<PersistencePair> = Vec::with_capacity(n.min(sorted.len() + 1));
     // At least E − V loops: reserve them up front rather than regrow.
     let mut loops: Vec<LoopBirth> = Vec::with_capacity(sorted.len().saturating_sub(n));
-    // The spanning forest, only needed for representative cycles.
     let mut tree_edges: Vec<u32> = Vec::new();
     // Winding lattices of the components that wind, by root.
     let mut lattices: HashMap<u32, Lattice> = HashMap::new();
-    // With `cycles`: loops whose fundamental cycle winds by a winding the component already
-    // holds, and that winding as a combination of earlier (winding) loops.
     let mut contractible: HashMap<u32, Combination> = HashMap::new();
-    let dim = graph.shift_dim();
-    let mut span = SpanningTracker::new(dim);
+    let mut span = SpanningTracker::new(graph.shift_dim());
 
     const AHEAD: usize = 8;
     for (rank, &(_, k)) in sorted.iter().enumerate() {
@@ -490,7 +612,7 @@ fn compute<'g>(
             let (bu, bv) = (uf.birth(ru), uf.birth(rv));
             // The elder rule: the component born later dies; ties go to the larger root.
             let young = if (bu, ru) > (bv, rv) { bu } else { bv };
-            if keep(young, Some(key)) {
+            if keep(young, key) {
                 d0.push(PersistencePair::new(to_value(young), Some(to_value(key))));
             }
             let (wu, wv) = (uf.winds(ru), uf.winds(rv));
@@ -516,49 +638,54 @@ fn compute<'g>(
             d0.push(PersistencePair::new(to_value(uf.birth(v)), None));
         }
     }
+    Ok(Pass {
+        uf,
+        d0,
+        loops,
+        tree_edges,
+        contractible,
+        span,
+    })
+}
 
-    // The filtration's end, in value space.
-    let end = match order {
+/// The filtration's end, in value space: the floor or ceiling when finite, else the last key
+/// that entered, `last()` giving the last edge's and the last vertex's. Shared by both paths,
+/// which find those keys in their own tables (only when needed: it is a pass over them).
+fn filtration_end(options: &Options, last: impl FnOnce() -> (Option<f64>, Option<f64>)) -> f64 {
+    match options.order {
         Order::Superlevel if options.floor.is_finite() => options.floor,
         Order::Sublevel if options.ceiling.is_finite() => options.ceiling,
         _ => {
-            let last_edge = sorted.last().map(|&(_, k)| sign * edges[k as usize].weight);
-            let last_vertex = (0..n)
-                .map(|v| uf.birth(v))
-                .filter(|k| k.is_finite())
-                .fold(None, |m: Option<f64>, k| Some(m.map_or(k, |m| m.max(k))));
-            let last = match (last_edge, last_vertex) {
+            let last = match last() {
                 (Some(a), Some(b)) => Some(a.max(b)),
                 (a, b) => a.or(b),
             };
-            sign * last.unwrap_or(0.0)
+            options.order.sign() * last.unwrap_or(0.0)
         }
-    };
-
-    // Triangles: loops may die; voids may be born.
-    let mut tri = None;
-    if options.triangles {
-        let positive: Vec<u32> = loops.iter().map(|l| l.rank).collect();
-        tri = Some(triangles::reduce(
-            graph,
-            &sorted,
-            &positive,
-            periodic,
-            want_cycles,
-        ));
     }
+}
 
+/// Dimension 1 in its final order, and with `want_cycles` which loop each point is. After the
+/// triangles, which decide the deaths, and before the cycles, which follow the points' order.
+fn loop_diagram(
+    sorted: &[(u64, u32)],
+    loops: &[LoopBirth],
+    tri: Option<&triangles::TriangleReduction>,
+    options: &Options,
+    dim: usize,
+    want_cycles: bool,
+) -> (Vec<PersistencePair>, Vec<u32>) {
+    let sign = options.order.sign();
+    let periodic = options.boundary == Boundary::Periodic;
     let mut d1 = Vec::with_capacity(loops.len());
-    // With cycles: which loop each point of d1 is, to find its representative later.
     let mut d1_loops: Vec<u32> = Vec::new();
     for (i, l) in loops.iter().enumerate() {
-        let birth = key_of(l.rank as usize);
-        let death_rank = tri.as_ref().and_then(|t| t.death_of[i]);
-        let death = death_rank.map(|r| key_of(r as usize));
-        if !keep(birth, death) {
+        let birth = key_at(sorted, l.rank);
+        let death = tri.and_then(|t| t.death_of[i]).map(|r| key_at(sorted, r));
+        if !(options.keep_zero || death != Some(birth)) {
             continue;
         }
-        let mut pair = PersistencePair::new(to_value(birth), death.map(to_value));
+        let mut pair = PersistencePair::new(sign * birth, death.map(|d| sign * d));
         if periodic {
             pair.set_winding(&l.winding[..dim])
                 .expect("a periodic graph has 1 to 3 shift components");
@@ -568,86 +695,67 @@ fn compute<'g>(
         }
         d1.push(pair);
     }
-    sort_pairs(&mut d0, sign);
     if want_cycles {
         sort_pairs_with(&mut d1, &mut d1_loops, sign);
     } else {
         sort_pairs(&mut d1, sign);
     }
-    let cycles = want_cycles.then(|| {
-        let edge_of = |i: u32| sorted[loops[i as usize].rank as usize].1;
-        let mut death_columns = tri
-            .as_mut()
-            .map(|t| std::mem::take(&mut t.death_columns))
-            .unwrap_or_default();
-        let death_members = if death_columns.is_empty() {
-            Vec::new()
-        } else {
-            d1_loops
-                .iter()
-                .map(|&i| {
-                    std::mem::take(&mut death_columns[i as usize])
-                        .into_iter()
-                        .map(|r| sorted[r as usize].1 as usize)
-                        .collect()
-                })
-                .collect()
-        };
-        let contractible = d1_loops
-            .iter()
-            .enumerate()
-            .filter_map(|(j, i)| {
-                let of = contractible.get(i)?;
-                let terms = of.iter().map(|&(g, c)| (edge_of(g) as usize, c)).collect();
-                Some((j as u32, terms))
-            })
-            .collect();
-        Cycles {
-            edges,
-            forest: Forest::new(n, edges, &tree_edges),
-            birth_edge: d1_loops.iter().map(|&i| edge_of(i)).collect(),
-            contractible,
-            death_members,
-        }
-    });
-    let mut diagrams = vec![
-        Diagram {
-            dimension: 0,
-            pairs: d0,
-        },
-        Diagram {
-            dimension: 1,
-            pairs: d1,
-        },
-    ];
-    let mut triangle_count = 0;
-    if let Some(t) = &tri {
-        triangle_count = t.count;
-        let mut d2: Vec<PersistencePair> = t
-            .voids
-            .iter()
-            .map(|&r| PersistencePair::new(to_value(key_of(r as usize)), None))
-            .collect();
-        sort_pairs(&mut d2, sign);
-        diagrams.push(Diagram {
-            dimension: 2,
-            pairs: d2,
-        });
-    }
+    (d1, d1_loops)
+}
 
-    let p = Persistence {
-        order,
-        boundary: options.boundary,
-        end,
-        vertices: n,
-        edges: sorted.len(),
-        excluded_edges,
-        cut_edges,
-        triangles: triangle_count,
-        diagrams,
-        spanning: periodic.then(|| span.finish()),
+/// The representative cycles of the points `d1_loops` (loop indices, in diagram order):
+/// everything they are walked from, gathered last because only they need the forest.
+fn representative_cycles<'g>(
+    graph: &'g WeightedGraph,
+    sorted: &[(u64, u32)],
+    pass: &Pass,
+    d1_loops: &[u32],
+    tri: Option<&mut triangles::TriangleReduction>,
+) -> Cycles<'g> {
+    let edges = graph.edges();
+    let edge_of = |i: u32| sorted[pass.loops[i as usize].rank as usize].1;
+    let mut death_columns = tri
+        .map(|t| std::mem::take(&mut t.death_columns))
+        .unwrap_or_default();
+    let death_members = if death_columns.is_empty() {
+        Vec::new()
+    } else {
+        d1_loops
+            .iter()
+            .map(|&i| {
+                std::mem::take(&mut death_columns[i as usize])
+                    .into_iter()
+                    .map(|r| sorted[r as usize].1 as usize)
+                    .collect()
+            })
+            .collect()
     };
-    Ok((p, cycles))
+    let contractible = d1_loops
+        .iter()
+        .enumerate()
+        .filter_map(|(j, i)| {
+            let of = pass.contractible.get(i)?;
+            let terms = of.iter().map(|&(g, c)| (edge_of(g) as usize, c)).collect();
+            Some((j as u32, terms))
+        })
+        .collect();
+    Cycles {
+        edges,
+        forest: Forest::new(graph.vertex_count(), edges, &pass.tree_edges),
+        birth_edge: d1_loops.iter().map(|&i| edge_of(i)).collect(),
+        contractible,
+        death_members,
+    }
+}
+
+/// Dimension 2: the voids (triangles whose columns reduced to zero), essential, in order.
+fn void_diagram(sorted: &[(u64, u32)], voids: &[u32], sign: f64) -> Vec<PersistencePair> {
+    let mut d2: Vec<PersistencePair> = voids
+        .iter()
+        .map(|&r| PersistencePair::new(sign * key_at(sorted, r), None))
+        .collect();
+    sort_pairs(&mut d2, sign);
+    d2
 }
 
 /// The filtration in its commonest form: open boundary, no triangles, no cycles, no explicit
@@ -775,23 +883,14 @@ fn plain(
     debug_assert!(d0.is_sorted_by(|a, b| pair_order(a, b, sign).is_le()));
     debug_assert!(d1.is_sorted_by(|a, b| pair_order(a, b, sign).is_le()));
 
-    // The filtration's end, in value space.
-    let end = match order {
-        Order::Superlevel if options.floor.is_finite() => options.floor,
-        Order::Sublevel if options.ceiling.is_finite() => options.ceiling,
-        _ => {
-            let last_edge = sorted.last().map(|&(b, _)| crate::sort::unsortable(b));
-            let last_vertex = uf
-                .entered_births()
-                .map(key_of)
-                .fold(None, |m: Option<f64>, k| Some(m.map_or(k, |m| m.max(k))));
-            let last = match (last_edge, last_vertex) {
-                (Some(a), Some(b)) => Some(a.max(b)),
-                (a, b) => a.or(b),
-            };
-            sign * last.unwrap_or(0.0)
-        }
-    };
+    let end = filtration_end(options, || {
+        let last_edge = sorted.last().map(|&(b, _)| crate::sort::unsortable(b));
+        let last_vertex = uf
+            .entered_births()
+            .map(key_of)
+            .fold(None, |m: Option<f64>, k| Some(m.map_or(k, |m| m.max(k))));
+        (last_edge, last_vertex)
+    });
     Ok(Persistence {
         order,
         boundary: options.boundary,
