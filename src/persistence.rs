@@ -18,7 +18,7 @@ use crate::graph::{GraphError, WeightedGraph};
 use crate::lattice::{Combination, Lattice};
 use crate::summary::BettiCurve;
 use crate::triangles;
-use crate::unionfind::{add, sub, PlainUnionFind, UnionFind};
+use crate::unionfind::{add, sub, CoverUnionFind, PlainUnionFind, UnionFind};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -338,6 +338,14 @@ fn compute<'g>(
         && n <= PlainUnionFind::MAX_LEN
     {
         return Ok((plain(graph, options, limit_key)?, None));
+    }
+    if periodic
+        && !want_cycles
+        && !options.triangles
+        && graph.vertex_values().is_none()
+        && n <= SHIFTED as usize
+    {
+        return Ok((plain_periodic(graph, options, limit_key)?, None));
     }
     let sign = options.order.sign();
     let (sorted, cut_edges) = select_edges(graph, sign, limit_key, periodic);
@@ -762,7 +770,7 @@ fn void_diagram(sorted: &[(u64, u32)], voids: &[u32], sign: f64) -> Vec<Persiste
 /// vertex values. The same elder rule as [`compute`] on a leaner path: the sort carries each
 /// edge's endpoints instead of its index (its stability keeps the tie-break by index), so the
 /// pass over the sorted edges reads them in order instead of at random; the union-find keeps
-/// a vertex's parent (or rank) and birth in one 16-byte node; and the points come out of that
+/// a vertex's parent (or rank) and birth in one 8-byte node; and the points come out of that
 /// pass in their final order (loops always, components unless equal deaths arrive with
 /// births out of order), written into the diagrams after it.
 fn plain(
@@ -770,8 +778,7 @@ fn plain(
     options: &Options,
     limit_key: f64,
 ) -> Result<Persistence, PersistenceError> {
-    let order = options.order;
-    let sign = order.sign();
+    let sign = options.order.sign();
     let n = graph.vertex_count();
     let edges = graph.edges();
     let cut_edges = if graph.shift_dim() == 0 {
@@ -789,23 +796,12 @@ fn plain(
     });
     let excluded_edges = edges.len() - cut_edges - sorted.len();
 
-    let mut uf = PlainUnionFind::try_new(n).ok_or(PersistenceError::TooLarge {
-        vertices: n,
-        bytes: n.saturating_mul(8),
-    })?;
-    let key_of = |rank: u32| crate::sort::unsortable(sorted[rank as usize].0);
-    // The keys −0 and +0, side by side in the sorted order, are the only equal keys whose
-    // bits differ: where both births are among them the rule is applied to the keys.
-    let zeros = sorted.partition_point(|&(b, _)| b < crate::sort::sortable(-0.0))
-        ..sorted.partition_point(|&(b, _)| b <= crate::sort::sortable(0.0));
-    let keep_zero = options.keep_zero;
+    let mut uf = PlainUnionFind::try_new(n).ok_or_else(|| too_large(n, 8))?;
+    let elder = Elder::new(&sorted);
     // The pass over the edges is bound by the latency of its lookups: it notes the points in
     // a few bytes each, and the diagrams are written after it in streaming passes.
-    let mut deaths: Vec<(f64, f64)> = Vec::new();
+    let mut deaths = Deaths::new(options.keep_zero);
     let mut loop_ranks: Vec<u32> = Vec::with_capacity(sorted.len().saturating_sub(n));
-    // Deaths arrive in filtration order; births need sorting only within equal deaths.
-    let mut d0_sorted = true;
-    let mut last = (f64::NEG_INFINITY, f64::NEG_INFINITY);
     // The endpoints' nodes are asked for well ahead, their parents' nodes once those are in.
     const AHEAD: usize = 16;
     for (rank, &(bits, [u, v])) in sorted.iter().enumerate() {
@@ -825,74 +821,25 @@ fn plain(
             loop_ranks.push(rank);
             continue;
         }
-        let (bu, bv) = (uf.birth(ru), uf.birth(rv));
-        // The elder rule: the component born later dies, the new root keeps the older birth.
-        // Births are ranks, in the order of their keys: a later rank is a key as large, and
-        // where the keys are equal they are the same bits, unless both are zeros.
-        let (young, older) = if zeros.contains(&(bu as usize)) && zeros.contains(&(bv as usize)) {
-            // As on the general path: ties go to the larger root; the older is `min`.
-            let (ku, kv) = (key_of(bu), key_of(bv));
-            let young = if (ku, ru) > (kv, rv) { ku } else { kv };
-            let older = ku.min(kv);
-            (
-                young,
-                if older.to_bits() == ku.to_bits() {
-                    bu
-                } else {
-                    bv
-                },
-            )
-        } else {
-            let later = bu.max(bv);
-            let young = if later == rank { key } else { key_of(later) };
-            (young, bu.min(bv))
-        };
-        if keep_zero || young != key {
-            if key == last.0 && young.total_cmp(&last.1).is_lt() {
-                d0_sorted = false;
-            }
-            last = (key, young);
-            deaths.push((young, key));
-        }
+        let (young, older) = elder.rule(key, rank, (uf.birth(ru), ru), (uf.birth(rv), rv));
+        deaths.note(young, key);
         uf.union_roots(ru, rv, older);
     }
-    // The components that never die, by birth (ties in vertex order).
-    let mut essential: Vec<(u64, ())> = uf.roots().map(|b| (sorted[b as usize].0, ())).collect();
-    crate::sort::sort_records(&mut essential);
-    let mut d0: Vec<PersistencePair> = Vec::with_capacity(deaths.len() + essential.len());
-    d0.extend(
-        deaths
-            .iter()
-            .map(|&(b, d)| PersistencePair::new(sign * b, Some(sign * d))),
-    );
-    drop(deaths);
-    if !d0_sorted {
-        sort_pairs(&mut d0, sign);
-    }
-    d0.extend(
-        essential
-            .iter()
-            .map(|&(b, ())| PersistencePair::new(sign * crate::sort::unsortable(b), None)),
-    );
+    let d0 = deaths.diagram(uf.roots(), &sorted, sign);
     // Every loop is essential here, born in filtration order: d1's final order.
     let d1: Vec<PersistencePair> = loop_ranks
         .iter()
-        .map(|&r| PersistencePair::new(sign * crate::sort::unsortable(sorted[r as usize].0), None))
+        .map(|&r| PersistencePair::new(sign * elder.key_of(r), None))
         .collect();
     drop(loop_ranks);
-    debug_assert!(d0.is_sorted_by(|a, b| pair_order(a, b, sign).is_le()));
     debug_assert!(d1.is_sorted_by(|a, b| pair_order(a, b, sign).is_le()));
 
     let end = filtration_end(options, || {
         let last_edge = sorted.last().map(|&(b, _)| crate::sort::unsortable(b));
-        let last_vertex = uf
-            .entered_births()
-            .map(key_of)
-            .fold(None, |m: Option<f64>, k| Some(m.map_or(k, |m| m.max(k))));
-        (last_edge, last_vertex)
+        (last_edge, elder.last_of(uf.entered_births()))
     });
     Ok(Persistence {
-        order,
+        order: options.order,
         boundary: options.boundary,
         end,
         vertices: n,
@@ -912,6 +859,281 @@ fn plain(
         ],
         spanning: None,
     })
+}
+
+/// [`plain`] for the periodic quotient (no triangles, no cycles, no explicit vertex values):
+/// the same choices as [`compute`]'s union-find pass, so the same forest, offsets, windings
+/// and spanning thresholds, on the lean path's tables. A sort record carries an unshifted
+/// edge's endpoints, or for a shifted edge its first endpoint marked by [`SHIFTED`] and its
+/// index, from which the second endpoint and the shift are fetched: boundary-crossing edges
+/// are few in a network, so the pass reads the edges at random only for them. The union-find
+/// node holds the offset next to the parent ([`CoverUnionFind`]).
+fn plain_periodic(
+    graph: &WeightedGraph,
+    options: &Options,
+    limit_key: f64,
+) -> Result<Persistence, PersistenceError> {
+    let sign = options.order.sign();
+    let n = graph.vertex_count();
+    let edges = graph.edges();
+    // Endpoints are below the vertex count, itself at most `SHIFTED`.
+    let sorted = crate::sort::sorted_records(|| {
+        edges.iter().enumerate().filter_map(move |(k, e)| {
+            let key = sign * e.weight;
+            let payload = if e.is_shifted() {
+                [e.u as u32 | SHIFTED, k as u32]
+            } else {
+                [e.u as u32, e.v as u32]
+            };
+            (key <= limit_key).then(|| (crate::sort::sortable(key), payload))
+        })
+    });
+    let excluded_edges = edges.len() - sorted.len();
+    let endpoints = |[a, b]: [u32; 2]| {
+        if a & SHIFTED == 0 {
+            (a, b, [0; 3])
+        } else {
+            let e = &edges[b as usize];
+            (a & !SHIFTED, e.v as u32, e.shift)
+        }
+    };
+
+    let mut uf = CoverUnionFind::try_new(n).ok_or_else(|| too_large(n, 20))?;
+    let elder = Elder::new(&sorted);
+    let mut deaths = Deaths::new(options.keep_zero);
+    let mut loop_ranks: Vec<u32> = Vec::with_capacity(sorted.len().saturating_sub(n));
+    // The few loops that wind, `(index in loop_ranks, winding)`.
+    let mut windings: Vec<(usize, [i32; 3])> = Vec::new();
+    // Winding lattices of the components that wind, by root.
+    let mut lattices: HashMap<u32, Lattice> = HashMap::new();
+    let mut span = SpanningTracker::new(graph.shift_dim());
+    const AHEAD: usize = 16;
+    for (rank, &(bits, ends)) in sorted.iter().enumerate() {
+        if let Some(&(_, [a, b])) = sorted.get(rank + AHEAD) {
+            uf.prefetch(a & !SHIFTED);
+            if a & SHIFTED == 0 {
+                uf.prefetch(b);
+            } else {
+                crate::prefetch::read(&edges[b as usize]);
+            }
+        }
+        if let Some(&(_, [a, b])) = sorted.get(rank + AHEAD / 2) {
+            uf.prefetch_parent(a & !SHIFTED);
+            uf.prefetch_parent(if a & SHIFTED == 0 {
+                b
+            } else {
+                edges[b as usize].v as u32
+            });
+        }
+        let key = crate::sort::unsortable(bits);
+        let rank = rank as u32;
+        let (u, v, shift) = endpoints(ends);
+        let (ru, ou) = uf.enter_and_find(u, rank);
+        let (rv, ov) = uf.enter_and_find(v, rank);
+        // Image of v in u's sheet: ou + s; v's own offset in its sheet: ov.
+        let mut w = ou;
+        let fits = add(&mut w, shift) & sub(&mut w, ov);
+        if !fits || uf.overflowed() {
+            return Err(PersistenceError::OffsetOverflow);
+        }
+        if ru == rv {
+            if w != [0; 3] {
+                let lat = lattices.entry(ru).or_default();
+                if lat.express(widen(w)).is_none() {
+                    lat.insert(widen(w), vec![(loop_ranks.len() as u32, 1)]);
+                    uf.set_winds(ru);
+                    span.observe(lat, sign * key);
+                    windings.push((loop_ranks.len(), w));
+                }
+            }
+            loop_ranks.push(rank);
+            continue;
+        }
+        let (young, older) = elder.rule(key, rank, (uf.birth(ru), ru), (uf.birth(rv), rv));
+        deaths.note(young, key);
+        let (wu, wv) = (uf.winds(ru), uf.winds(rv));
+        let root = uf.union_roots(ru, rv, w, older);
+        if wu || wv {
+            let mut merged = lattices.remove(&ru).unwrap_or_default();
+            if let Some(other) = lattices.remove(&rv) {
+                merged.merge(&other);
+            }
+            span.observe(&merged, sign * key);
+            lattices.insert(root, merged);
+        }
+    }
+    // The last union's offset, checked as on the general path.
+    if uf.overflowed() {
+        return Err(PersistenceError::OffsetOverflow);
+    }
+    drop(lattices);
+    let d0 = deaths.diagram(uf.roots(), &sorted, sign);
+    let dim = graph.shift_dim();
+    let mut d1: Vec<PersistencePair> = loop_ranks
+        .iter()
+        .map(|&r| {
+            let mut pair = PersistencePair::new(sign * elder.key_of(r), None);
+            pair.set_winding(&[0; 3][..dim])
+                .expect("a periodic graph has 1 to 3 shift components");
+            pair
+        })
+        .collect();
+    for (i, w) in windings {
+        d1[i]
+            .set_winding(&w[..dim])
+            .expect("a periodic graph has 1 to 3 shift components");
+    }
+    drop(loop_ranks);
+
+    let end = filtration_end(options, || {
+        let last_edge = sorted.last().map(|&(b, _)| crate::sort::unsortable(b));
+        (last_edge, elder.last_of(uf.entered_births()))
+    });
+    Ok(Persistence {
+        order: options.order,
+        boundary: options.boundary,
+        end,
+        vertices: n,
+        edges: sorted.len(),
+        excluded_edges,
+        cut_edges: 0,
+        triangles: 0,
+        diagrams: vec![
+            Diagram {
+                dimension: 0,
+                pairs: d0,
+            },
+            Diagram {
+                dimension: 1,
+                pairs: d1,
+            },
+        ],
+        spanning: Some(span.finish()),
+    })
+}
+
+/// Marks a shifted edge's sort record in [`plain_periodic`] (on its first endpoint).
+const SHIFTED: u32 = 1 << 31;
+
+/// The elder rule on births given as edge ranks, shared by the lean paths.
+struct Elder<'a, P> {
+    sorted: &'a [(u64, P)],
+    /// The keys −0 and +0, side by side in the sorted order, are the only equal keys whose
+    /// bits differ: where both births are among them the rule is applied to the keys.
+    zeros: std::ops::Range<usize>,
+}
+
+impl<'a, P> Elder<'a, P> {
+    fn new(sorted: &'a [(u64, P)]) -> Self {
+        let zeros = sorted.partition_point(|&(b, _)| b < crate::sort::sortable(-0.0))
+            ..sorted.partition_point(|&(b, _)| b <= crate::sort::sortable(0.0));
+        Elder { sorted, zeros }
+    }
+
+    /// The key of the edge of rank `rank`.
+    #[inline]
+    fn key_of(&self, rank: u32) -> f64 {
+        crate::sort::unsortable(self.sorted[rank as usize].0)
+    }
+
+    /// The largest key among births given as ranks.
+    fn last_of(&self, births: impl Iterator<Item = u32>) -> Option<f64> {
+        births
+            .map(|b| self.key_of(b))
+            .fold(None, |m: Option<f64>, k| Some(m.map_or(k, |m| m.max(k))))
+    }
+
+    /// Roots `ru` and `rv` (births `bu`, `bv`) meet at the edge of rank `rank` and key `key`:
+    /// the birth key of the one that dies, and the birth (rank) the new root keeps.
+    #[inline]
+    fn rule(&self, key: f64, rank: u32, (bu, ru): (u32, u32), (bv, rv): (u32, u32)) -> (f64, u32) {
+        // The component born later dies, the new root keeps the older birth. Births are ranks,
+        // in the order of their keys: a later rank is a key as large, and where the keys are
+        // equal they are the same bits, unless both are zeros.
+        if self.zeros.contains(&(bu as usize)) && self.zeros.contains(&(bv as usize)) {
+            // As on the general path: ties go to the larger root; the older is `min`.
+            let (ku, kv) = (self.key_of(bu), self.key_of(bv));
+            let young = if (ku, ru) > (kv, rv) { ku } else { kv };
+            let older = ku.min(kv);
+            (
+                young,
+                if older.to_bits() == ku.to_bits() {
+                    bu
+                } else {
+                    bv
+                },
+            )
+        } else {
+            let later = bu.max(bv);
+            let young = if later == rank {
+                key
+            } else {
+                self.key_of(later)
+            };
+            (young, bu.min(bv))
+        }
+    }
+}
+
+/// The deaths of dimension 0 as the lean paths note them: `(birth, death)` keys in filtration
+/// order of deaths, and whether the births are in order within equal deaths too.
+struct Deaths {
+    pairs: Vec<(f64, f64)>,
+    in_order: bool,
+    last: (f64, f64),
+    keep_zero: bool,
+}
+
+impl Deaths {
+    fn new(keep_zero: bool) -> Self {
+        Deaths {
+            pairs: Vec::new(),
+            in_order: true,
+            last: (f64::NEG_INFINITY, f64::NEG_INFINITY),
+            keep_zero,
+        }
+    }
+
+    /// A component born at key `young` dies at key `key`.
+    #[inline]
+    fn note(&mut self, young: f64, key: f64) {
+        if self.keep_zero || young != key {
+            if key == self.last.0 && young.total_cmp(&self.last.1).is_lt() {
+                self.in_order = false;
+            }
+            self.last = (key, young);
+            self.pairs.push((young, key));
+        }
+    }
+
+    /// Dimension 0 in its final order: the deaths, then the components that never die (the
+    /// births, as ranks, of the roots in vertex order) by birth, ties in vertex order.
+    fn diagram<P>(
+        self,
+        roots: impl Iterator<Item = u32>,
+        sorted: &[(u64, P)],
+        sign: f64,
+    ) -> Vec<PersistencePair> {
+        let mut essential: Vec<(u64, ())> = roots.map(|b| (sorted[b as usize].0, ())).collect();
+        crate::sort::sort_records(&mut essential);
+        let mut d0: Vec<PersistencePair> = Vec::with_capacity(self.pairs.len() + essential.len());
+        d0.extend(
+            self.pairs
+                .iter()
+                .map(|&(b, d)| PersistencePair::new(sign * b, Some(sign * d))),
+        );
+        drop(self.pairs);
+        if !self.in_order {
+            sort_pairs(&mut d0, sign);
+        }
+        d0.extend(
+            essential
+                .iter()
+                .map(|&(b, ())| PersistencePair::new(sign * crate::sort::unsortable(b), None)),
+        );
+        debug_assert!(d0.is_sorted_by(|a, b| pair_order(a, b, sign).is_le()));
+        d0
+    }
 }
 
 /// Persistence of many graphs in parallel (rayon), in input order.

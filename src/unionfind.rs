@@ -293,6 +293,180 @@ impl PlainUnionFind {
     }
 }
 
+/// [`PlainUnionFind`] with lattice offsets, for the periodic quotient without cycles or
+/// triangles: a vertex's 20 bytes hold its parent (or its root's code), its birth as an edge
+/// rank and its offset relative to its parent, so a `find` step reads one node instead of a
+/// node and an offset in two tables. A root's code holds its rank and whether its component
+/// winds. It makes the same choices as [`UnionFind`] with `periodic` (union by rank, ties to
+/// the first root, full path compression), so it builds the same trees, offsets and overflow
+/// reports.
+pub(crate) struct CoverUnionFind {
+    nodes: Vec<CoverNode>,
+    overflow: bool,
+}
+
+#[derive(Clone, Copy)]
+struct CoverNode {
+    /// Parent index, or a root's code (see [`cover_code`]), or [`ABSENT`].
+    parent: u32,
+    /// Rank of the birth edge in the filtration.
+    birth: u32,
+    /// Offset relative to the parent (unused at a root).
+    offset: [i32; 3],
+}
+
+/// Values from here up are codes, not parents: a root of rank `r` (below 64) and winding flag
+/// `w` holds `COVER_CODES + 2·(63 − r) + w`, below [`ABSENT`]; `COVER_CODES` is even, so the
+/// flag is a code's lowest bit.
+const COVER_CODES: u32 = u32::MAX - 129;
+
+/// The code of a root of rank `rank` whose component winds or not.
+#[inline]
+fn cover_code(rank: u32, winds: bool) -> u32 {
+    COVER_CODES + 2 * (63 - rank) + winds as u32
+}
+
+impl CoverUnionFind {
+    /// The most vertices it can index (the codes take the top of the `u32` range).
+    pub(crate) const MAX_LEN: usize = COVER_CODES as usize;
+
+    /// `n` vertices, none entered; `None` when the table cannot be allocated.
+    pub(crate) fn try_new(n: usize) -> Option<Self> {
+        assert!(n <= Self::MAX_LEN);
+        let mut nodes = Vec::new();
+        nodes.try_reserve_exact(n).ok()?;
+        nodes.resize(
+            n,
+            CoverNode {
+                parent: ABSENT,
+                birth: 0,
+                offset: [0; 3],
+            },
+        );
+        Some(CoverUnionFind {
+            nodes,
+            overflow: false,
+        })
+    }
+
+    /// Hints the memory system that `x` will be looked up soon.
+    #[inline]
+    pub(crate) fn prefetch(&self, x: u32) {
+        if let Some(node) = self.nodes.get(x as usize) {
+            crate::prefetch::read(node);
+        }
+    }
+
+    /// Hints the memory system that the parent of `x` will be looked up soon.
+    #[inline]
+    pub(crate) fn prefetch_parent(&self, x: u32) {
+        if let Some(node) = self.nodes.get(x as usize) {
+            if let Some(parent) = self.nodes.get(node.parent as usize) {
+                crate::prefetch::read(parent);
+            }
+        }
+    }
+
+    /// The root of `x` and the offset of `x` relative to it, compressing the path; a vertex
+    /// not yet entered enters with the edge of rank `rank`, as a component of its own.
+    #[inline]
+    pub(crate) fn enter_and_find(&mut self, x: u32, rank: u32) -> (u32, [i32; 3]) {
+        let nodes = &mut self.nodes[..];
+        let mut root = x;
+        let mut total = [0i32; 3];
+        loop {
+            let node = nodes[root as usize];
+            if node.parent >= COVER_CODES {
+                if node.parent == ABSENT {
+                    nodes[root as usize] = CoverNode {
+                        parent: cover_code(0, false),
+                        birth: rank,
+                        offset: [0; 3],
+                    };
+                }
+                break;
+            }
+            self.overflow |= !add(&mut total, node.offset);
+            root = node.parent;
+        }
+        // Second pass: point every vertex on the path straight at the root.
+        let mut y = x;
+        let mut remaining = total;
+        while y != root {
+            let node = &mut nodes[y as usize];
+            let (next, own) = (node.parent, node.offset);
+            node.parent = root;
+            node.offset = remaining;
+            self.overflow |= !sub(&mut remaining, own);
+            y = next;
+        }
+        (root, total)
+    }
+
+    /// Birth (edge rank) of root `x`: its component's oldest.
+    #[inline]
+    pub(crate) fn birth(&self, x: u32) -> u32 {
+        self.nodes[x as usize].birth
+    }
+
+    /// Whether root `x`'s component has a winding lattice.
+    #[inline]
+    pub(crate) fn winds(&self, x: u32) -> bool {
+        (self.nodes[x as usize].parent - COVER_CODES) & 1 == 1
+    }
+
+    /// Records that root `x`'s component has a winding lattice.
+    #[inline]
+    pub(crate) fn set_winds(&mut self, x: u32) {
+        self.nodes[x as usize].parent |= 1;
+    }
+
+    /// Whether an offset has passed the `i32` range (see [`UnionFind::overflowed`]).
+    pub(crate) fn overflowed(&self) -> bool {
+        self.overflow
+    }
+
+    /// Joins the distinct roots `a` and `b` as [`UnionFind::union_roots`] does; the new root is
+    /// born at `birth` (the elder of the two). Returns the new root.
+    #[inline]
+    pub(crate) fn union_roots(&mut self, a: u32, b: u32, b_offset: [i32; 3], birth: u32) -> u32 {
+        let rank = |code: u32| 63 - ((code - COVER_CODES) >> 1);
+        let (ca, cb) = (self.nodes[a as usize].parent, self.nodes[b as usize].parent);
+        let (ra, rb) = (rank(ca), rank(cb));
+        let (root, child, child_offset) = if ra >= rb {
+            (a, b, b_offset)
+        } else {
+            let (flipped, ok) = neg(b_offset);
+            self.overflow |= !ok;
+            (b, a, flipped)
+        };
+        let winds = (ca | cb) & 1 == 1;
+        let c = &mut self.nodes[child as usize];
+        c.parent = root;
+        c.offset = child_offset;
+        let r = &mut self.nodes[root as usize];
+        r.parent = cover_code(ra.max(rb) + (ra == rb) as u32, winds);
+        r.birth = birth;
+        root
+    }
+
+    /// The roots' births in vertex order: the components that never die.
+    pub(crate) fn roots(&self) -> impl Iterator<Item = u32> + '_ {
+        self.nodes
+            .iter()
+            .filter(|n| (COVER_CODES..ABSENT).contains(&n.parent))
+            .map(|n| n.birth)
+    }
+
+    /// Births of the entered vertices (roots: their component's oldest).
+    pub(crate) fn entered_births(&self) -> impl Iterator<Item = u32> + '_ {
+        self.nodes
+            .iter()
+            .filter(|n| n.parent != ABSENT)
+            .map(|n| n.birth)
+    }
+}
+
 /// `a += b` componentwise; `false` when a component overflowed (it then wrapped).
 #[inline]
 pub(crate) fn add(a: &mut [i32; 3], b: [i32; 3]) -> bool {
