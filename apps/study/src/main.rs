@@ -215,6 +215,11 @@ struct CommonArgs {
     /// 2.8× the paper's 2D stresses).
     #[arg(long, value_enum, default_value = "area")]
     force_scale: study::convert::ForceScale,
+    /// The simulator's time integrator: `euler` (one solve per step) or the second-order
+    /// `heun` / `midpoint` (two solves per step, far smaller errors at the same step; with
+    /// them give --disp-max, not --tolerance).
+    #[arg(long, value_enum, default_value = "euler")]
+    integrator: suspension::Integrator,
     /// Simulations run at the same time (at least 1).
     #[arg(long, default_value_t = 2, value_parser = suspension::pool::parse_jobs)]
     jobs: usize,
@@ -232,6 +237,7 @@ impl CommonArgs {
             disp_max: self.disp_max,
             tolerance: self.tolerance,
             force_scale: self.force_scale,
+            integrator: self.integrator,
         }
     }
 }

@@ -33,6 +33,7 @@ pub fn quick() -> Vec<PresetSweep> {
         disp_max: None,
         tolerance: None,
         force_scale: Default::default(),
+        integrator: Default::default(),
     };
     let states = grid(&[2], &[0.78], &QUICK_STRESSES, &[300, 150]);
     vec![PresetSweep {
@@ -72,12 +73,14 @@ pub fn full() -> Vec<PresetSweep> {
         transient: 1.0,
         triangles: false,
         seed: 1,
-        disp_max: Some(CAMPAIGN_DISP_MAX),
+        disp_max: Some(CAMPAIGN_DISP_MAX_3D),
         tolerance: None,
         force_scale: Default::default(),
+        integrator: CAMPAIGN_INTEGRATOR,
     };
     let settings_2d = SweepSettings {
         force_scale: crate::convert::ForceScale::MonolayerDepth,
+        disp_max: Some(CAMPAIGN_DISP_MAX_2D),
         ..settings.clone()
     };
     vec![
@@ -104,11 +107,20 @@ pub fn full() -> Vec<PresetSweep> {
     ]
 }
 
-/// The campaign's step bound: within 1 % of the converged η_r by the paired windows of
-/// apps/suspension/README.md (2D σ̃ = 10 +0.66 % ± 0.13 %, 3D σ̃ = 1 +0.18 % ± 0.03 %,
-/// 3D σ̃ = 10 +0.54 % ± 0.47 %; τ1/N within its resolution), three times cheaper than the
-/// simulator's default 10⁻³.
-pub const CAMPAIGN_DISP_MAX: f64 = 3e-3;
+/// The campaign's integrator: second order, whose error at a given step is far below the
+/// Euler scheme's in the thickened state, where Euler's grows with the stress
+/// (apps/suspension/docs/tolerance).
+pub const CAMPAIGN_INTEGRATOR: suspension::Integrator = suspension::Integrator::Midpoint;
+
+/// The 3D campaign's step bound with [`CAMPAIGN_INTEGRATOR`]: by paired windows against the
+/// converged explicit scheme (apps/suspension/docs/scheme-pairs), −0.00 % ± 0.02 % at σ̃ = 1
+/// and +0.1 % at σ̃ = 10, at 2–4 times fewer velocity solves than the reference simulator's
+/// own scheme.
+pub const CAMPAIGN_DISP_MAX_3D: f64 = 1e-2;
+
+/// The 2D campaign's step bound with [`CAMPAIGN_INTEGRATOR`]: +0.01 % ± 0.11 % at σ̃ = 10 by
+/// the same windows, where 10⁻² is −0.8 % ± 0.35 %.
+pub const CAMPAIGN_DISP_MAX_2D: f64 = 3e-3;
 
 /// Strain of every campaign run.
 pub const CAMPAIGN_STRAIN: f64 = 10.0;

@@ -42,6 +42,7 @@ pub fn suspension_config(
         seed: point.seed,
         fidelity,
         transient: settings.transient,
+        integrator: settings.integrator,
         ..suspension::Config::default()
     };
     let mut config = suspension::Config {
@@ -68,7 +69,7 @@ pub fn suspension_config(
 impl Simulator for SuspensionSimulator {
     fn describe(&self, settings: &SweepSettings) -> String {
         format!(
-            "suspension {} (fidelity `{}`{}; Critical Load Model, mu = 1{}), strain {}, frames every {}",
+            "suspension {} (fidelity `{}`{}; Critical Load Model, mu = 1{}{}), strain {}, frames every {}",
             env!("CARGO_PKG_VERSION"),
             settings.fidelity,
             match settings.fidelity {
@@ -80,6 +81,10 @@ impl Simulator for SuspensionSimulator {
                 (Some(d), _) => format!("; disp_max {d}"),
                 (None, Some(t)) => format!("; tolerance {t}"),
                 (None, None) => String::new(),
+            },
+            match settings.integrator {
+                suspension::Integrator::Euler => String::new(),
+                other => format!("; integrator {}", other.as_str()),
             },
             settings.strain,
             settings.frame_every

@@ -914,6 +914,7 @@ mod tests {
             disp_max: None,
             tolerance: None,
             force_scale: Default::default(),
+            integrator: Default::default(),
         }
     }
 

@@ -99,6 +99,15 @@ pub struct SweepSettings {
     /// stress labels, so that their forces sit on the paper's scale.
     #[serde(default, skip_serializing_if = "is_area")]
     pub force_scale: crate::convert::ForceScale,
+    /// The simulator's time integrator: a second-order one is the accurate choice at high
+    /// stress (apps/suspension/docs/tolerance); absent in manifests made before it was a
+    /// setting, which ran Euler.
+    #[serde(default, skip_serializing_if = "is_euler")]
+    pub integrator: suspension::Integrator,
+}
+
+fn is_euler(integrator: &suspension::Integrator) -> bool {
+    *integrator == suspension::Integrator::Euler
 }
 
 fn is_area(scale: &crate::convert::ForceScale) -> bool {
@@ -117,6 +126,7 @@ impl Default for SweepSettings {
             disp_max: None,
             tolerance: None,
             force_scale: crate::convert::ForceScale::Area,
+            integrator: suspension::Integrator::Euler,
         }
     }
 }

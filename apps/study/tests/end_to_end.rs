@@ -19,6 +19,7 @@ fn a_tiny_real_sweep_produces_every_file_and_resumes_a_killed_run() {
         disp_max: None,
         tolerance: None,
         force_scale: Default::default(),
+        integrator: Default::default(),
     };
     let sweep = Sweep::create_or_extend(
         dir.path(),
@@ -99,6 +100,7 @@ fn a_real_point_that_jams_is_done_as_jammed_and_run_point_exits_zero() {
         disp_max: None,
         tolerance: None,
         force_scale: Default::default(),
+        integrator: Default::default(),
     };
     let sweep = Sweep::create_or_extend(
         dir.path(),
@@ -145,6 +147,7 @@ fn a_sweep_whose_transient_is_beyond_its_strain_is_refused_up_front() {
         disp_max: None,
         tolerance: None,
         force_scale: Default::default(),
+        integrator: Default::default(),
     };
     let point = study::sweep::StatePoint {
         index: 0,

@@ -22,6 +22,7 @@ fn report_of_a_tiny_sweep_has_every_figure() {
         disp_max: None,
         tolerance: None,
         force_scale: Default::default(),
+        integrator: Default::default(),
     };
     let mut states = grid(&[2], &[0.78], &[1.0, 3.0, 10.0], &[36]);
     states.extend(grid(&[2], &[0.78], &[1.0, 10.0], &[16]));
@@ -97,6 +98,7 @@ fn report_without_sizes_or_rheology_says_what_is_missing() {
         disp_max: None,
         tolerance: None,
         force_scale: Default::default(),
+        integrator: Default::default(),
     };
     let sweep = Sweep::create_or_extend(
         tmp.path(),

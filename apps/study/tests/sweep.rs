@@ -16,6 +16,7 @@ fn settings() -> SweepSettings {
         disp_max: None,
         tolerance: None,
         force_scale: Default::default(),
+        integrator: Default::default(),
     }
 }
 
