@@ -1,147 +1,11 @@
-//! Plotting plumbing: the embedded font, PNG + SVG output of one drawing, and a small line/
-//! scatter chart type with error bars and log axes that most figures of the report share.
-//!
-//! The font is DejaVu Sans from the `dejavu` crate (crate MIT/Apache-2.0; the font under the
-//! Bitstream Vera / DejaVu licence, free to embed and redistribute), registered with plotters'
-//! `ab_glyph` text renderer, so no system font library is needed. SVG files name the generic
-//! `sans-serif` family and are rendered with the viewer's font.
+//! The report's charts: a small line/scatter chart type with error bars and log axes that
+//! most figures share, panels of them, and a density colour map. The font, palette and PNG +
+//! SVG output are the simulator's drawing kit, [`suspension::plot`], re-exported here.
 
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::FontStyle;
-use std::path::{Path, PathBuf};
-use std::sync::Once;
-
-/// Anything that went wrong while drawing or writing a figure.
-#[derive(Debug, thiserror::Error)]
-pub enum PlotError {
-    /// The drawing backend failed (message from plotters).
-    #[error("drawing failed: {0}")]
-    Draw(String),
-    /// Writing the PNG or SVG file failed.
-    #[error("cannot write figure {path}: {source}")]
-    Io {
-        /// File being written.
-        path: PathBuf,
-        /// Cause.
-        source: std::io::Error,
-    },
-    /// PNG encoding failed.
-    #[error("cannot encode PNG {path}: {message}")]
-    Png {
-        /// File being written.
-        path: PathBuf,
-        /// Encoder message.
-        message: String,
-    },
-}
-
-/// Turns any displayable drawing error into a [`PlotError`] (plotters' error types are generic
-/// over the backend).
-pub trait OrPlot<T> {
-    /// Map the error.
-    fn or_plot(self) -> Result<T, PlotError>;
-}
-
-impl<T, E: std::fmt::Display> OrPlot<T> for Result<T, E> {
-    fn or_plot(self) -> Result<T, PlotError> {
-        self.map_err(|e| PlotError::Draw(e.to_string()))
-    }
-}
-
-static FONT: Once = Once::new();
-
-/// Register the embedded DejaVu Sans as plotters' `sans-serif` (idempotent, thread-safe).
-pub fn ensure_font() {
-    FONT.call_once(|| {
-        // The bytes are a valid TTF shipped by the crate: failure here would be a build defect.
-        let _ = plotters::style::register_font(
-            "sans-serif",
-            FontStyle::Normal,
-            dejavu::sans::regular(),
-        );
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Bold, dejavu::sans::bold());
-        let _ = plotters::style::register_font(
-            "sans-serif",
-            FontStyle::Italic,
-            dejavu::sans::oblique(),
-        );
-    });
-}
-
-/// A figure that can draw itself on any plotters backend.
-pub trait Figure {
-    /// Pixel size (width, height) of the PNG; the SVG uses the same units.
-    fn size(&self) -> (u32, u32);
-    /// Draw on the root area (already filled white).
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError>;
-}
-
-/// Write `stem.png` and `stem.svg`; returns both paths.
-pub fn save(fig: &impl Figure, stem: &Path) -> Result<[PathBuf; 2], PlotError> {
-    ensure_font();
-    let (w, h) = fig.size();
-    let png_path = stem.with_extension("png");
-    let svg_path = stem.with_extension("svg");
-    let mut buf = vec![255u8; (w as usize) * (h as usize) * 3];
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        root.fill(&WHITE).or_plot()?;
-        fig.draw(&root)?;
-        root.present().or_plot()?;
-    }
-    write_png(&png_path, &buf, w, h)?;
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
-        root.fill(&WHITE).or_plot()?;
-        fig.draw(&root)?;
-        root.present().or_plot()?;
-    }
-    crate::network::write_atomic(&svg_path, svg.as_bytes()).map_err(|source| PlotError::Io {
-        path: svg_path.clone(),
-        source,
-    })?;
-    Ok([png_path, svg_path])
-}
-
-fn write_png(path: &Path, rgb: &[u8], w: u32, h: u32) -> Result<(), PlotError> {
-    let io = |source| PlotError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    let mut encoded = Vec::new();
-    let mut enc = png::Encoder::new(&mut encoded, w, h);
-    enc.set_color(png::ColorType::Rgb);
-    enc.set_depth(png::BitDepth::Eight);
-    let png_err = |e: png::EncodingError| PlotError::Png {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    };
-    let mut writer = enc.write_header().map_err(png_err)?;
-    writer.write_image_data(rgb).map_err(png_err)?;
-    writer.finish().map_err(png_err)?;
-    crate::network::write_atomic(path, &encoded).map_err(io)
-}
-
-/// Ten distinguishable colours (the "tab10" cycle).
-pub fn palette(i: usize) -> RGBColor {
-    const C: [(u8, u8, u8); 10] = [
-        (31, 119, 180),
-        (255, 127, 14),
-        (44, 160, 44),
-        (214, 39, 40),
-        (148, 103, 189),
-        (140, 86, 75),
-        (227, 119, 194),
-        (127, 127, 127),
-        (188, 189, 34),
-        (23, 190, 207),
-    ];
-    let (r, g, b) = C[i % C.len()];
-    RGBColor(r, g, b)
-}
+pub use suspension::plot::{palette, save, Figure, OrPlot, PlotError};
 
 /// A perceptual-ish sequential colour map on [0, 1] (white → blue → dark), for densities.
 pub fn density_color(t: f64) -> RGBColor {
@@ -661,6 +525,7 @@ impl Figure for Chart {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::path::Path;
 
     #[test]
     fn a_chart_renders_to_png_and_svg() {

@@ -67,6 +67,15 @@ pub enum SimError {
     /// Frame I/O failed.
     #[error("frames: {0}")]
     Frames(String),
+    /// A figure could not be drawn or written.
+    #[error("plot {path}")]
+    Plot {
+        /// The figure's file.
+        path: String,
+        /// What failed.
+        #[source]
+        source: crate::plot::PlotError,
+    },
     /// A validation record (an earlier `validate.csv`) cannot be taken as finished points.
     #[error("validation record {path}, line {line}: {message}")]
     Record {

@@ -65,6 +65,7 @@ pub mod init;
 pub mod lfdem;
 pub mod lubrication;
 pub mod output;
+pub mod plot;
 pub mod pool;
 pub mod run;
 pub mod sim;

@@ -18,6 +18,7 @@
 use crate::config::{Config, Fidelity};
 use crate::error::SimError;
 use crate::output::write_atomic;
+use crate::plot::{save, Figure, OrPlot, PlotError, TAB10};
 use crate::run::{
     resume_with, run_status, run_with, RunOptions, RunOutcome, RunStatus, RunSummary,
 };
@@ -26,7 +27,6 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::Once;
 
 /// One state point of the grid.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -710,35 +710,18 @@ fn markdown(plan: &Plan, results: &[PointResult], checks: &[Check], command: &st
     s
 }
 
-static FONT: Once = Once::new();
-
-fn ensure_font() {
-    FONT.call_once(|| {
-        // The crate ships valid TTF bytes; a failure would be a build defect, not user input.
-        let _ = plotters::style::register_font(
-            "sans-serif",
-            FontStyle::Normal,
-            dejavu::sans::regular(),
-        );
-    });
+/// Colour `k` of the flow curves: the [`TAB10`] cycle and two more, one per series of the
+/// full grid (8 flow curves and 4 jamming points); 3D points are drawn as triangles, 2D as
+/// discs, so the dimension reads even where colours are close.
+fn colour(k: usize) -> RGBColor {
+    const MORE: [RGBColor; 2] = [RGBColor(0, 0, 128), RGBColor(128, 64, 0)];
+    let k = k % (TAB10.len() + MORE.len());
+    if k < TAB10.len() {
+        TAB10[k]
+    } else {
+        MORE[k - TAB10.len()]
+    }
 }
-
-/// One colour per series of the full grid (8 flow curves and 4 jamming points); 3D points are
-/// drawn as triangles, 2D as discs, so the dimension reads even where colours are close.
-const COLOURS: [RGBColor; 12] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(127, 127, 127),
-    RGBColor(188, 189, 34),
-    RGBColor(23, 190, 207),
-    RGBColor(0, 0, 128),
-    RGBColor(128, 64, 0),
-];
 
 /// Draws the markers of one series: discs in 2D, triangles in 3D.
 fn markers<DB: DrawingBackend, X: Ranged<ValueType = f64>, Y: Ranged<ValueType = f64>>(
@@ -746,59 +729,49 @@ fn markers<DB: DrawingBackend, X: Ranged<ValueType = f64>, Y: Ranged<ValueType =
     points: &[(f64, f64)],
     dim: usize,
     colour: RGBColor,
-) -> Result<(), String> {
+) -> Result<(), PlotError> {
     let style = colour.filled();
-    let drawn = if dim == 3 {
+    if dim == 3 {
         chart
             .draw_series(points.iter().map(|&p| TriangleMarker::new(p, 6, style)))
-            .map(|_| ())
+            .or_plot()?;
     } else {
         chart
             .draw_series(points.iter().map(|&p| Circle::new(p, 4, style)))
-            .map(|_| ())
-    };
-    drawn.map_err(|e| e.to_string())
+            .or_plot()?;
+    }
+    Ok(())
 }
 
 /// Draws η_r(σ̃) (log-log) and the frictional fraction (log σ̃) per (dim, φ) into a PNG at
 /// `path` and the same drawing as an SVG beside it (`.svg`), for print.
 pub fn plot(results: &[PointResult], path: &Path) -> Result<(), SimError> {
-    ensure_font();
-    let (w, h) = (1100u32, 460u32);
-    let draw_err = |e: String| SimError::Frames(format!("plot {}: {e}", path.display()));
-    let mut buf = vec![255u8; (w * h * 3) as usize];
-    draw_flow_curves(
-        &BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area(),
-        results,
-    )
-    .map_err(draw_err)?;
-    let mut bytes = Vec::new();
-    {
-        let mut enc = png::Encoder::new(&mut bytes, w, h);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut wr = enc.write_header().map_err(|e| draw_err(e.to_string()))?;
-        wr.write_image_data(&buf)
-            .map_err(|e| draw_err(e.to_string()))?;
+    save(&FlowCurves(results), path).map_err(|source| SimError::Plot {
+        path: path.display().to_string(),
+        source,
+    })?;
+    Ok(())
+}
+
+/// The figure of [`plot`].
+struct FlowCurves<'a>(&'a [PointResult]);
+
+impl Figure for FlowCurves<'_> {
+    fn size(&self) -> (u32, u32) {
+        (1100, 460)
     }
-    write_atomic(path, &bytes)?;
-    let mut svg = String::new();
-    draw_flow_curves(
-        &SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area(),
-        results,
-    )
-    .map_err(draw_err)?;
-    write_atomic(&path.with_extension("svg"), svg.as_bytes())
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+        draw_flow_curves(root, self.0)
+    }
 }
 
 /// The drawing of [`plot`], on any backend.
 fn draw_flow_curves<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     results: &[PointResult],
-) -> Result<(), String> {
-    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+) -> Result<(), PlotError> {
     let w = root.dim_in_pixel().0;
-    root.fill(&WHITE).map_err(e)?;
     let (left, right) = root.split_horizontally(w / 2);
     let mut series: Vec<(String, Vec<&PointResult>)> = Vec::new();
     for r in results {
@@ -836,15 +809,15 @@ fn draw_flow_curves<DB: DrawingBackend>(
         .x_label_area_size(40)
         .y_label_area_size(55)
         .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
-        .map_err(e)?;
+        .or_plot()?;
     chart
         .configure_mesh()
         .x_desc("imposed stress σ̃")
         .y_desc("η_r")
         .draw()
-        .map_err(e)?;
+        .or_plot()?;
     for (k, (_, pts)) in series.iter().enumerate() {
-        let c = COLOURS[k % COLOURS.len()];
+        let c = colour(k);
         let line: Vec<(f64, f64)> = pts
             .iter()
             .map(|r| (r.point.stress, r.measured.viscosity))
@@ -852,7 +825,7 @@ fn draw_flow_curves<DB: DrawingBackend>(
             .collect();
         chart
             .draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))
-            .map_err(e)?;
+            .or_plot()?;
         markers(&mut chart, &line, pts[0].point.dim, c)?;
     }
     let mut chart = ChartBuilder::on(&right)
@@ -861,15 +834,15 @@ fn draw_flow_curves<DB: DrawingBackend>(
         .x_label_area_size(40)
         .y_label_area_size(55)
         .build_cartesian_2d((x0..x1).log_scale(), 0.0..1.0)
-        .map_err(e)?;
+        .or_plot()?;
     chart
         .configure_mesh()
         .x_desc("imposed stress σ̃")
         .y_desc("fraction")
         .draw()
-        .map_err(e)?;
+        .or_plot()?;
     for (k, (name, pts)) in series.iter().enumerate() {
-        let c = COLOURS[k % COLOURS.len()];
+        let c = colour(k);
         let line: Vec<(f64, f64)> = pts
             .iter()
             .map(|r| (r.point.stress, r.measured.frictional_fraction))
@@ -877,7 +850,7 @@ fn draw_flow_curves<DB: DrawingBackend>(
             .collect();
         chart
             .draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))
-            .map_err(e)?
+            .or_plot()?
             .label(name.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c));
         markers(&mut chart, &line, pts[0].point.dim, c)?;
@@ -890,9 +863,7 @@ fn draw_flow_curves<DB: DrawingBackend>(
         .border_style(BLACK)
         .position(SeriesLabelPosition::UpperLeft)
         .draw()
-        .map_err(e)?;
-    root.present().map_err(e)?;
-    Ok(())
+        .or_plot()
 }
 
 /// Runs the plan into `out` (finished points are kept), `jobs` points at a time, then writes
