@@ -18,6 +18,9 @@ use study::sweep::{grid, PointStatus, Sweep, SweepSettings};
     persistence of the frictional contact network under open and periodic conventions"
 )]
 struct Cli {
+    /// On an error, print each of its causes on a line of its own.
+    #[arg(long, global = true)]
+    verbose: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -257,12 +260,22 @@ struct BoundaryArgs {
     out: PathBuf,
 }
 
-/// Errors are printed on one line, the causes after the message (`study: what: why`).
+/// Errors are printed on one line, the causes after the message (`study: what: why`), never
+/// with a backtrace; with `--verbose`, a line per cause.
 fn main() -> std::process::ExitCode {
-    match run(Cli::parse()) {
+    let cli = Cli::parse();
+    let verbose = cli.verbose;
+    match run(cli) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("study: {e:#}");
+            if verbose {
+                eprintln!("study: {e}");
+                for cause in e.chain().skip(1) {
+                    eprintln!("  caused by: {cause}");
+                }
+            } else {
+                eprintln!("study: {e:#}");
+            }
             std::process::ExitCode::FAILURE
         }
     }
@@ -683,8 +696,7 @@ fn tradeoff(a: &TradeoffArgs) -> Result<()> {
         scene.stresses.len(),
         a.out.display()
     );
-    let rows = run_tradeoff(&scene, &variants, &a.out, &mut |line| eprintln!("  {line}"))
-        .map_err(|e| anyhow::anyhow!(e))?;
+    let rows = run_tradeoff(&scene, &variants, &a.out, &mut |line| eprintln!("  {line}"))?;
     let failed = rows.iter().filter(|r| r.outcome.is_err()).count();
     println!(
         "tradeoff: {} rows ({failed} failed) in {}",

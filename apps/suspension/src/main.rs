@@ -44,6 +44,9 @@ const EXIT_HELP: &str = exit_help!();
     after_help = EXIT_HELP
 )]
 struct Cli {
+    /// On an error, print each of its causes on a line of its own.
+    #[arg(long, global = true)]
+    verbose: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -476,18 +479,27 @@ fn validate(
 }
 
 fn main() -> ExitCode {
-    match run_cli() {
+    let cli = Cli::parse();
+    let verbose = cli.verbose;
+    match run_cli(cli) {
         Ok(code) => code,
         Err(e) => {
-            // One line: the context chain joined by ": ".
-            eprintln!("Error: {e:#}");
+            // One line, the causes joined by ": " (never a backtrace); a line each with
+            // --verbose.
+            if verbose {
+                eprintln!("Error: {e}");
+                for cause in e.chain().skip(1) {
+                    eprintln!("  caused by: {cause}");
+                }
+            } else {
+                eprintln!("Error: {e:#}");
+            }
             ExitCode::FAILURE
         }
     }
 }
 
-fn run_cli() -> Result<ExitCode> {
-    let cli = Cli::parse();
+fn run_cli(cli: Cli) -> Result<ExitCode> {
     let (summary, transient) = match cli.command {
         Command::Validate {
             quick,
