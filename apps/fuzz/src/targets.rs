@@ -993,7 +993,7 @@ fn diagrams_jsonl(bytes: &[u8], dir: &Path) -> Outcome {
 
 fn averages_json(bytes: &[u8], dir: &Path) -> Outcome {
     let path = write(dir, "averages.json", bytes);
-    study::network::read_averages(&path).map(drop)
+    study::network::read_averages(&path).map(drop).map_err(text)
 }
 
 fn betti_mean_csv(bytes: &[u8], dir: &Path) -> Outcome {

@@ -80,6 +80,24 @@ pub enum NetworkError {
         /// Cause.
         source: std::io::Error,
     },
+    /// Reading an output of an earlier `network`.
+    #[error("cannot read {}", path.display())]
+    Read {
+        /// File.
+        path: PathBuf,
+        /// Cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// An output of an earlier `network` is not what it writes.
+    #[error("{}: not a `network` output", path.display())]
+    Parse {
+        /// File.
+        path: PathBuf,
+        /// Cause.
+        #[source]
+        source: serde_json::Error,
+    },
     /// No frame lies at or past the transient, so every average would be empty.
     #[error("{dir}: {message}")]
     NothingToAverage {
@@ -783,8 +801,13 @@ pub fn read_betti_mean(path: &Path) -> Result<Vec<BettiMeanRow>, String> {
 }
 
 /// Read `averages.json`.
-pub fn read_averages(path: &Path) -> Result<Averages, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+pub fn read_averages(path: &Path) -> Result<Averages, NetworkError> {
+    let text = std::fs::read_to_string(path).map_err(|source| NetworkError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    serde_json::from_str(&text).map_err(|source| NetworkError::Parse {
+        path: path.to_path_buf(),
+        source,
+    })
 }

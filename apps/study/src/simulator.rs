@@ -29,7 +29,7 @@ pub fn current_strain(run_dir: &Path) -> f64 {
 pub fn suspension_config(
     point: &StatePoint,
     settings: &SweepSettings,
-) -> Result<suspension::Config, String> {
+) -> anyhow::Result<suspension::Config> {
     let fidelity = settings.fidelity;
     let config = suspension::Config {
         dim: point.dim,
@@ -50,18 +50,18 @@ pub fn suspension_config(
     };
     if let Some(t) = settings.tolerance {
         if settings.disp_max.is_some() {
-            return Err("give either a tolerance or disp_max, not both".into());
+            anyhow::bail!("give either a tolerance or disp_max, not both");
         }
         config.set_tolerance(t);
     }
-    config.validate().map_err(|e| e.to_string())?;
-    if settings.transient > settings.strain {
-        // Refused before any point runs: each would simulate, then have no frame to average.
-        return Err(format!(
-            "transient {} is beyond the strain {}: no frame would be averaged",
-            settings.transient, settings.strain
-        ));
-    }
+    config.validate()?;
+    // Refused before any point runs: each would simulate, then have no frame to average.
+    anyhow::ensure!(
+        settings.transient <= settings.strain,
+        "transient {} is beyond the strain {}: no frame would be averaged",
+        settings.transient,
+        settings.strain
+    );
     Ok(config)
 }
 
@@ -92,7 +92,7 @@ impl Simulator for SuspensionSimulator {
         settings: &SweepSettings,
         run_dir: &Path,
         progress: &(dyn Fn(f64) + Sync),
-    ) -> Result<SimOutcome, String> {
+    ) -> anyhow::Result<SimOutcome> {
         let config = suspension_config(point, settings)?;
         // The bar follows the frames; `progress` borrows, the callback must not, so the strain
         // goes through a shared cell read by this thread.
@@ -120,13 +120,13 @@ impl Simulator for SuspensionSimulator {
                 suspension::run_with(&config, run_dir, &opts)
             };
             done.store(true, std::sync::atomic::Ordering::Relaxed);
-            let summary = r.map_err(|e| e.to_string())?;
+            let summary = r?;
             match summary.outcome {
                 suspension::RunOutcome::Finished => Ok(SimOutcome::Finished),
                 suspension::RunOutcome::Jammed => Ok(SimOutcome::Jammed {
                     strain: summary.strain,
                 }),
-                suspension::RunOutcome::Stopped => Err(format!(
+                suspension::RunOutcome::Stopped => Err(anyhow::anyhow!(
                     "the run stopped at strain {} before its end",
                     summary.strain
                 )),
@@ -158,7 +158,9 @@ mod tests {
             .describe(&settings)
             .contains("disp_max 0.003"));
         settings.disp_max = Some(-1.0);
-        let err = suspension_config(&point, &settings).unwrap_err();
+        let err = suspension_config(&point, &settings)
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("disp_max"), "{err}");
     }
 }

@@ -655,7 +655,7 @@ pub fn sweep_on_slurm(
             let p = &sweep.manifest.points[k];
             crate::simulator::suspension_config(p, &sweep.manifest.settings)
                 .err()
-                .map(|e| format!("point {k} ({}): {e}", p.dir_name()))
+                .map(|e| format!("point {k} ({}): {e:#}", p.dir_name()))
         })
         .collect();
     if !bad.is_empty() {

@@ -158,14 +158,15 @@ pub enum SweepError {
         count: usize,
     },
     /// The simulator failed on a point.
-    #[error("point {index} ({name}): simulation failed: {message}")]
+    #[error("point {index} ({name}): simulation failed")]
     Simulation {
         /// Point.
         index: usize,
         /// Its folder name.
         name: String,
-        /// Simulator message.
-        message: String,
+        /// What the simulator said.
+        #[source]
+        source: anyhow::Error,
     },
     /// The network step failed on a point.
     #[error("point {index} ({name}): network failed: {message}")]
@@ -221,7 +222,7 @@ pub trait Simulator: Sync {
         settings: &SweepSettings,
         run_dir: &Path,
         progress: &(dyn Fn(f64) + Sync),
-    ) -> Result<SimOutcome, String>;
+    ) -> anyhow::Result<SimOutcome>;
 }
 
 /// A sweep folder.
@@ -398,7 +399,8 @@ impl Sweep {
         }
         let result = self.run_point_inner(point, &dir, sim, progress);
         if let Err(e) = &result {
-            let _ = crate::network::write_atomic(&dir.join(FAILED), e.to_string().as_bytes());
+            let _ =
+                crate::network::write_atomic(&dir.join(FAILED), crate::with_causes(e).as_bytes());
         }
         result
     }
@@ -422,10 +424,10 @@ impl Sweep {
             std::fs::create_dir_all(&run_dir).map_err(io(&run_dir))?;
             let ended = sim
                 .run(point, &self.manifest.settings, &run_dir, progress)
-                .map_err(|message| SweepError::Simulation {
+                .map_err(|source| SweepError::Simulation {
                     index: point.index,
                     name: name.clone(),
-                    message,
+                    source,
                 })?;
             if let SimOutcome::Jammed { strain } = ended {
                 // Before `sim.done`, so that a point with `sim.done` always says which it was.

@@ -5,6 +5,7 @@
 
 use crate::source::{write_jsonl, FRAMES_JSONL};
 use crate::sweep::{SimOutcome, Simulator, StatePoint, SweepSettings};
+use anyhow::Context;
 use graph_persistence::PeriodicBox;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -36,11 +37,12 @@ impl Simulator for SyntheticSimulator {
         settings: &SweepSettings,
         run_dir: &Path,
         progress: &(dyn Fn(f64) + Sync),
-    ) -> Result<SimOutcome, String> {
+    ) -> anyhow::Result<SimOutcome> {
         let partial = run_dir.join("partial");
         if self.fail_first && !partial.exists() {
-            std::fs::write(&partial, "killed half-way").map_err(|e| e.to_string())?;
-            return Err("stand-in: simulated kill half-way".into());
+            std::fs::write(&partial, "killed half-way")
+                .with_context(|| format!("cannot write {}", partial.display()))?;
+            anyhow::bail!("stand-in: simulated kill half-way");
         }
         let mut frames = synthetic_frames(point, settings);
         let jam = self
@@ -53,7 +55,9 @@ impl Simulator for SyntheticSimulator {
         for f in &frames {
             progress(f.strain);
         }
-        write_jsonl(&run_dir.join(FRAMES_JSONL), &frames).map_err(|e| e.to_string())?;
+        let jsonl = run_dir.join(FRAMES_JSONL);
+        write_jsonl(&jsonl, &frames)
+            .with_context(|| format!("cannot write {}", jsonl.display()))?;
         // The simulator's own schema, so that the study reads it as it reads a real run.
         let mut rheo = suspension::output::RheologyRow::header();
         for f in &frames {
@@ -75,7 +79,8 @@ impl Simulator for SyntheticSimulator {
             rheo.push_str(&row.to_line());
         }
         let path = run_dir.join(suspension::output::RHEOLOGY_FILE);
-        crate::network::write_atomic(&path, rheo.as_bytes()).map_err(|e| e.to_string())?;
+        crate::network::write_atomic(&path, rheo.as_bytes())
+            .with_context(|| format!("cannot write {}", path.display()))?;
         let _ = std::fs::remove_file(partial);
         Ok(match jam {
             Some(strain) => SimOutcome::Jammed { strain },

@@ -14,6 +14,7 @@
 
 use crate::network::{run_network, NetworkOptions};
 use crate::stats::Stat;
+use anyhow::Context;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -107,7 +108,7 @@ pub struct Row {
     pub stress: f64,
     /// The variant.
     pub variant: Variant,
-    /// Its measurements, or why it has none.
+    /// Its measurements, or why it has none (the error and its causes, as the table shows it).
     pub outcome: Result<Measured, String>,
 }
 
@@ -150,31 +151,28 @@ fn stress_dir(out: &Path, stress: f64) -> PathBuf {
 }
 
 /// Runs (or resumes, or skips when finished) one variant and measures it.
-fn run_variant(scene: &Scene, stress: f64, v: &Variant, dir: &Path) -> Result<Measured, String> {
-    let config = variant_config(scene, stress, v)?;
+fn run_variant(scene: &Scene, stress: f64, v: &Variant, dir: &Path) -> anyhow::Result<Measured> {
+    let config = variant_config(scene, stress, v).map_err(anyhow::Error::msg)?;
     let sim = dir.join("sim");
-    let status = suspension::run_status(&sim).map_err(|e| e.to_string())?;
+    let status = suspension::run_status(&sim)?;
     let summary = match status {
         suspension::RunStatus::Absent => {
             std::fs::create_dir_all(dir)
-                .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+                .with_context(|| format!("cannot create {}", dir.display()))?;
             suspension::run(&config, &sim, false)
         }
         _ => suspension::resume(&sim, false),
-    }
-    .map_err(|e| e.to_string())?;
-    if summary.outcome == suspension::RunOutcome::Jammed {
-        return Err(format!(
-            "jammed at strain {} (η_r infinite): no steady state to compare",
-            summary.strain
-        ));
-    }
-    if !summary.finished {
-        return Err(format!(
-            "stopped at strain {} before the end",
-            summary.strain
-        ));
-    }
+    }?;
+    anyhow::ensure!(
+        summary.outcome != suspension::RunOutcome::Jammed,
+        "jammed at strain {} (η_r infinite): no steady state to compare",
+        summary.strain
+    );
+    anyhow::ensure!(
+        summary.finished,
+        "stopped at strain {} before the end",
+        summary.strain
+    );
     let wall = summary.wall_seconds;
     let averages = run_network(
         &sim,
@@ -184,8 +182,7 @@ fn run_variant(scene: &Scene, stress: f64, v: &Variant, dir: &Path) -> Result<Me
             progress: false,
             ..NetworkOptions::default()
         },
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     Ok(Measured {
         seconds_per_strain: wall / scene.strain,
         steps_per_strain: summary.steps as f64 / scene.strain,
@@ -206,18 +203,17 @@ pub fn run_tradeoff(
     variants: &[Variant],
     out: &Path,
     log: &mut dyn FnMut(&str),
-) -> Result<Vec<Row>, String> {
-    if !variants.iter().any(|v| v.name == REFERENCE) {
-        return Err(format!(
-            "the variants must include the reference `{REFERENCE}`"
-        ));
-    }
-    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+) -> anyhow::Result<Vec<Row>> {
+    anyhow::ensure!(
+        variants.iter().any(|v| v.name == REFERENCE),
+        "the variants must include the reference `{REFERENCE}`"
+    );
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let mut rows = Vec::new();
     for &stress in &scene.stresses {
         for v in variants {
             let dir = stress_dir(out, stress).join(&v.name);
-            let outcome = run_variant(scene, stress, v, &dir);
+            let outcome = run_variant(scene, stress, v, &dir).map_err(|e| format!("{e:#}"));
             log(&match &outcome {
                 Ok(m) => format!(
                     "σ̃ = {stress} {}: {:.1} s/strain, η_r = {:.3}, τ1/N = {}",
@@ -236,7 +232,9 @@ pub fn run_tradeoff(
             // Rewritten after every variant: a long run killed part-way still has its table.
             let (csv, md) = tables(scene, &rows);
             for (name, text) in [("tradeoff.csv", csv), ("tradeoff.md", md)] {
-                crate::network::write_text(&out.join(name), &text)?;
+                let path = out.join(name);
+                crate::network::write_atomic(&path, text.as_bytes())
+                    .with_context(|| format!("cannot write {}", path.display()))?;
             }
         }
     }

@@ -154,7 +154,9 @@ fn a_sweep_whose_transient_is_beyond_its_strain_is_refused_up_front() {
         particles: 40,
         seed: 1,
     };
-    let e = suspension_config(&point, &settings).unwrap_err();
+    let e = suspension_config(&point, &settings)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("transient 1 is beyond the strain 0.1"), "{e}");
     let ok = SweepSettings {
         transient: 0.1,

@@ -183,7 +183,11 @@ pub fn collect(dir: &Path) -> Result<(Vec<PointData>, Vec<String>), ReportError>
                     dir: pd,
                     averages,
                 }),
-                Err(e) => notes.push(format!("point {}: {e}", pd.display())),
+                Err(e) => notes.push(format!(
+                    "point {}: {}",
+                    pd.display(),
+                    crate::with_causes(&e)
+                )),
             }
         }
     }
