@@ -46,12 +46,24 @@ where
 }
 
 /// Parses a `--jobs` value of the command lines: a count of parallel runs, at least one.
-pub fn parse_jobs(text: &str) -> Result<usize, String> {
+pub fn parse_jobs(text: &str) -> Result<usize, JobsError> {
     match text.parse::<usize>() {
-        Ok(0) => Err("0 runs at a time would never finish; give at least 1".into()),
+        Ok(0) => Err(JobsError::Zero),
         Ok(n) => Ok(n),
-        Err(e) => Err(format!("not a count of runs: {e}")),
+        Err(e) => Err(JobsError::NotACount(e)),
     }
+}
+
+/// A `--jobs` value that is not a count of parallel runs. Clap prints the message alone, so
+/// it carries the parser's reason.
+#[derive(Debug, thiserror::Error)]
+pub enum JobsError {
+    /// No run at a time.
+    #[error("0 runs at a time would never finish; give at least 1")]
+    Zero,
+    /// Not a whole number.
+    #[error("not a count of runs: {0}")]
+    NotACount(std::num::ParseIntError),
 }
 
 /// Stops the pool from handing out work when a worker unwinds.
