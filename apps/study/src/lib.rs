@@ -20,17 +20,8 @@ pub mod sweep;
 pub mod synthetic;
 pub mod tradeoff;
 
-/// An error and its causes on one line, joined by ": " (as the binary prints them), for the
-/// messages that are stored as text (a point's `failed` file, the report's notes).
-pub fn with_causes(e: &(dyn std::error::Error + 'static)) -> String {
-    let mut s = e.to_string();
-    let mut cause = e.source();
-    while let Some(c) = cause {
-        s.push_str(": ");
-        s.push_str(&c.to_string());
-        cause = c.source();
-    }
-    s
-}
+/// An error and its causes on one line (as the binary prints them), for the messages that
+/// are stored as text (a point's `failed` file, the report's notes).
+pub use suspension::error::one_line as with_causes;
 
 pub use report::boundary;

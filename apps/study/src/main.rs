@@ -280,7 +280,7 @@ fn main() -> std::process::ExitCode {
                     eprintln!("  caused by: {cause}");
                 }
             } else {
-                eprintln!("study: {e:#}");
+                eprintln!("study: {}", suspension::error::one_line(e.as_ref()));
             }
             std::process::ExitCode::FAILURE
         }

@@ -97,3 +97,37 @@ impl SimError {
         }
     }
 }
+
+/// An error and its causes on one line, joined by ": ", as the binaries print a user error
+/// (no backtrace). A cause whose text the line already holds is left out, since many messages
+/// quote their cause as well as carrying it as their source.
+pub fn one_line(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut line = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        let text = c.to_string();
+        if !line.contains(&text) {
+            line.push_str(": ");
+            line.push_str(&text);
+        }
+        cause = c.source();
+    }
+    line
+}
+
+#[cfg(test)]
+mod one_line_tests {
+    #[test]
+    fn a_cause_the_message_already_quotes_is_not_repeated() {
+        let io = std::io::Error::new(std::io::ErrorKind::PermissionDenied, "Permission denied");
+        let quoted = super::SimError::io(std::path::Path::new("out/run.toml"), io);
+        let line = super::one_line(&quoted);
+        assert_eq!(line.matches("Permission denied").count(), 1, "{line}");
+        assert!(line.contains("out/run.toml"), "{line}");
+        let chained = anyhow::anyhow!("disk full").context("cannot write out/rheology.csv");
+        assert_eq!(
+            super::one_line(chained.as_ref()),
+            "cannot write out/rheology.csv: disk full"
+        );
+    }
+}

@@ -492,7 +492,7 @@ fn main() -> ExitCode {
                     eprintln!("  caused by: {cause}");
                 }
             } else {
-                eprintln!("Error: {e:#}");
+                eprintln!("Error: {}", suspension::error::one_line(e.as_ref()));
             }
             ExitCode::FAILURE
         }
