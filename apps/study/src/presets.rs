@@ -73,14 +73,13 @@ pub fn full() -> Vec<PresetSweep> {
         transient: 1.0,
         triangles: false,
         seed: 1,
-        disp_max: Some(CAMPAIGN_DISP_MAX_3D),
+        disp_max: Some(CAMPAIGN_DISP_MAX),
         tolerance: None,
         force_scale: Default::default(),
         integrator: CAMPAIGN_INTEGRATOR,
     };
     let settings_2d = SweepSettings {
         force_scale: crate::convert::ForceScale::MonolayerDepth,
-        disp_max: Some(CAMPAIGN_DISP_MAX_2D),
         ..settings.clone()
     };
     vec![
@@ -112,15 +111,11 @@ pub fn full() -> Vec<PresetSweep> {
 /// (apps/suspension/docs/tolerance).
 pub const CAMPAIGN_INTEGRATOR: suspension::Integrator = suspension::Integrator::Midpoint;
 
-/// The 3D campaign's step bound with [`CAMPAIGN_INTEGRATOR`]: by paired windows against the
-/// converged explicit scheme (apps/suspension/docs/scheme-pairs), −0.00 % ± 0.02 % at σ̃ = 1
-/// and +0.1 % at σ̃ = 10, at 2–4 times fewer velocity solves than the reference simulator's
-/// own scheme.
-pub const CAMPAIGN_DISP_MAX_3D: f64 = 1e-2;
-
-/// The 2D campaign's step bound with [`CAMPAIGN_INTEGRATOR`]: +0.01 % ± 0.11 % at σ̃ = 10 by
-/// the same windows, where 10⁻² is −0.8 % ± 0.35 %.
-pub const CAMPAIGN_DISP_MAX_2D: f64 = 3e-3;
+/// The campaign's step bound with [`CAMPAIGN_INTEGRATOR`]: by paired windows against the
+/// converged explicit scheme (apps/suspension/docs/scheme-pairs), 2D σ̃ = 10: +0.01 % ± 0.11 %;
+/// 3D σ̃ = 1: −0.02 % ± 0.01 %; 3D σ̃ = 10: −0.05 % (three windows: +0.09, 0.00, −0.23 %),
+/// where 10⁻² missed one window by 3.8 %.
+pub const CAMPAIGN_DISP_MAX: f64 = 3e-3;
 
 /// Strain of every campaign run.
 pub const CAMPAIGN_STRAIN: f64 = 10.0;
