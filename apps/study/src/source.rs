@@ -213,6 +213,29 @@ pub fn load_run(dir: &Path) -> Result<Run, SourceError> {
     })
 }
 
+/// The last frame of a run: of our simulator's runs only the last chunk is read.
+pub fn last_frame(dir: &Path) -> Result<Frame, SourceError> {
+    let frames = if detect(dir)? == RunFormat::Suspension {
+        let frames_dir = crate::adapters::frames_dir(dir);
+        let chunks = suspension::frames_io::list_chunks(&frames_dir);
+        chunks
+            .and_then(|c| match c.last() {
+                Some(&last) => suspension::frames_io::read_chunk(&frames_dir, last),
+                None => Ok(Vec::new()),
+            })
+            .map_err(|e| SourceError::Frames {
+                path: dir.to_path_buf(),
+                message: e.to_string(),
+            })?
+    } else {
+        load_run(dir)?.frames
+    };
+    frames
+        .into_iter()
+        .last()
+        .ok_or_else(|| SourceError::Empty(dir.to_path_buf()))
+}
+
 /// Read `frames.jsonl`.
 pub fn read_jsonl(path: &Path) -> Result<Vec<Frame>, SourceError> {
     let text = std::fs::read_to_string(path).map_err(|source| SourceError::Io {

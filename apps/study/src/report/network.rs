@@ -160,8 +160,7 @@ impl Figure for NetworkFigure {
 }
 
 fn last_frame(p: &PointData) -> Result<Frame, String> {
-    let run = load_run(&p.run_dir()).map_err(|e| e.to_string())?;
-    run.frames.last().cloned().ok_or_else(|| "no frames".into())
+    crate::source::last_frame(&p.run_dir()).map_err(|e| e.to_string())
 }
 
 /// `k` indices spread evenly over `0..n`, ends included.
