@@ -316,9 +316,16 @@ pub fn analyse_and_write(
 
 /// The per-frame files, written frame by frame and published together once every frame is in.
 struct FrameFiles {
+    dir: PathBuf,
     persistence: AtomicFile,
     betti: AtomicFile,
     diagrams: AtomicFile,
+}
+
+/// Appends `text` to the output `name` of `dir`, its error naming that file.
+fn append(dir: &Path, name: &str, file: &mut AtomicFile, text: &str) -> Result<(), NetworkError> {
+    file.write_all(text.as_bytes())
+        .map_err(io_err(&dir.join(name)))
 }
 
 impl FrameFiles {
@@ -328,6 +335,7 @@ impl FrameFiles {
             AtomicFile::create(&path).map_err(io_err(&path))
         };
         let mut f = FrameFiles {
+            dir: out.to_path_buf(),
             persistence: open(files::PERSISTENCE)?,
             betti: open(files::BETTI)?,
             diagrams: open(files::DIAGRAMS)?,
@@ -337,29 +345,20 @@ impl FrameFiles {
             let _ = write!(betti_header, ",F={t:.4}");
         }
         betti_header.push('\n');
-        f.put(
+        append(
             out,
             files::PERSISTENCE,
+            &mut f.persistence,
             "frame,strain,boundary,edges,tau0,tau1,particles,contacts,frictional,crossing,\
              excluded_edges,beta0_end,beta1_end,loops,winding_loops,winding_rank,span_rank1,\
              span_rank2,span_rank3,span_x,span_y,span_z\n",
         )?;
-        f.put(out, files::BETTI, &betti_header)?;
+        append(out, files::BETTI, &mut f.betti, &betti_header)?;
         Ok(f)
     }
 
-    fn put(&mut self, out: &Path, name: &str, text: &str) -> Result<(), NetworkError> {
-        let file = match name {
-            files::PERSISTENCE => &mut self.persistence,
-            files::BETTI => &mut self.betti,
-            _ => &mut self.diagrams,
-        };
-        file.write_all(text.as_bytes())
-            .map_err(io_err(&out.join(name)))
-    }
-
     /// One frame's rows of the three files; its diagrams are then dropped.
-    fn write(&mut self, out: &Path, r: &mut FrameResult) -> Result<(), NetworkError> {
+    fn write(&mut self, r: &mut FrameResult) -> Result<(), NetworkError> {
         let (mut rows, mut betti, mut diagrams) = (String::new(), String::new(), String::new());
         for b in &mut r.results {
             let span = |v: Option<&Vec<Option<f64>>>, k: usize| {
@@ -410,18 +409,19 @@ impl FrameFiles {
             diagrams.push_str(&serde_json::to_string(&rec).unwrap_or_default());
             diagrams.push('\n');
         }
-        self.put(out, files::PERSISTENCE, &rows)?;
-        self.put(out, files::BETTI, &betti)?;
-        self.put(out, files::DIAGRAMS, &diagrams)
+        let dir = &self.dir;
+        append(dir, files::PERSISTENCE, &mut self.persistence, &rows)?;
+        append(dir, files::BETTI, &mut self.betti, &betti)?;
+        append(dir, files::DIAGRAMS, &mut self.diagrams, &diagrams)
     }
 
-    fn commit(self, out: &Path) -> Result<(), NetworkError> {
+    fn commit(self) -> Result<(), NetworkError> {
         for (name, file) in [
             (files::PERSISTENCE, self.persistence),
             (files::BETTI, self.betti),
             (files::DIAGRAMS, self.diagrams),
         ] {
-            let path = out.join(name);
+            let path = self.dir.join(name);
             file.commit().map_err(io_err(&path))?;
         }
         Ok(())
@@ -511,7 +511,7 @@ pub fn analyse_stream(
                 .map(|(k, f)| crate::analysis::analyse_frame(offset + k, f, &opts.analysis))
                 .collect();
             for mut r in analysed? {
-                frame_files.write(out, &mut r)?;
+                frame_files.write(&mut r)?;
                 results.push(r);
             }
             bar.inc(1);
@@ -519,33 +519,34 @@ pub fn analyse_stream(
         Ok(frame_files)
     })();
     bar.finish_and_clear();
-    let refused = match (&streamed, seen.facts()) {
-        (Err(_), _) => None,
-        (Ok(_), None) => Some(NetworkError::Source(SourceError::Empty(dir.clone()))),
-        (Ok(_), Some(_)) if !results.iter().any(|r| r.strain >= opts.transient) => {
-            Some(NetworkError::NothingToAverage {
+    // Refused with nothing left behind: the temporary files go with `frame_files`, and a
+    // folder made here goes too.
+    let checked = streamed.and_then(|frame_files| {
+        if seen.frames == 0 {
+            return Err(NetworkError::Source(SourceError::Empty(dir.clone())));
+        }
+        if !results.iter().any(|r| r.strain >= opts.transient) {
+            return Err(NetworkError::NothingToAverage {
                 dir: dir.clone(),
                 message: format!(
                     "no frame at or past the transient (strain {}; the last frame is at \
                      strain {}): nothing to average; lower --transient",
                     opts.transient, seen.last_strain
                 ),
-            })
+            });
         }
-        _ => None,
-    };
-    let frame_files = match (streamed, refused) {
-        (Ok(f), None) => f,
-        (streamed, refused) => {
-            // The temporary files go with `streamed`; a folder made here goes too.
-            let e = refused.unwrap_or_else(|| streamed.err().expect("an error"));
+        Ok(frame_files)
+    });
+    let frame_files = match checked {
+        Ok(f) => f,
+        Err(e) => {
             if created {
                 let _ = std::fs::remove_dir(out);
             }
             return Err(e);
         }
     };
-    frame_files.commit(out)?;
+    frame_files.commit()?;
     let facts = seen.facts().expect("frames were seen");
     let avg = averages(&results, &facts, opts, rheology.as_ref());
     write_file(

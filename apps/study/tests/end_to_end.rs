@@ -201,7 +201,10 @@ fn network_streams_chunks_into_the_files_of_the_whole_run() {
     let run = study::source::load_run(&run_dir).unwrap();
     assert_eq!(run.frames.len(), 11);
     let last = study::source::last_frame(&run_dir).unwrap();
-    assert_eq!(last.strain, run.frames[10].strain, "the last chunk's last frame");
+    assert_eq!(
+        last.strain, run.frames[10].strain,
+        "the last chunk's last frame"
+    );
     assert_eq!(last.interactions.len(), run.frames[10].interactions.len());
     study::network::analyse_and_write(&run, &whole, &opts).unwrap();
     for name in [
