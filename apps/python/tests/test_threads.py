@@ -51,10 +51,13 @@ def test_other_threads_run_during_a_computation():
 
 SCRIPT = textwrap.dedent(
     """
-    import sys, time
+    import signal, sys, time
     import numpy as np
     import graph_persistence as gp
 
+    # A shell starting this suite in the background leaves SIGINT ignored, and Python then
+    # installs no handler; Ctrl-C in a terminal is what is tested, so restore its handler.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     rng = np.random.default_rng(0)
     m = int(sys.argv[2])
     e = rng.integers(0, m // 2, size=(m, 2))
