@@ -1003,7 +1003,9 @@ fn betti_mean_csv(bytes: &[u8], dir: &Path) -> Outcome {
 
 fn paired_windows_csv(bytes: &[u8], dir: &Path) -> Outcome {
     let path = write(dir, "paired-windows.csv", bytes);
-    study::paired::read_rows(&path).map(drop)
+    study::paired::read_rows(&path)
+        .map(drop)
+        .map_err(|e| format!("{e:#}"))
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -687,8 +687,7 @@ fn tradeoff(a: &TradeoffArgs) -> Result<()> {
         );
         let rows = study::paired::run_paired(&scene, &variants, &windows, &a.out, &mut |line| {
             eprintln!("  {line}")
-        })
-        .map_err(|e| anyhow::anyhow!(e))?;
+        })?;
         println!(
             "tradeoff, paired: {} window rows in {}",
             rows.len(),

@@ -278,10 +278,10 @@ fn write_file(path: &Path, text: &str) -> Result<(), NetworkError> {
 /// sibling, fsync, rename).
 pub use suspension::output::write_file_atomically as write_atomic;
 
-/// [`write_atomic`] of a text, its error a message naming the file (for the commands whose
-/// errors are plain messages: `tradeoff`, `paired`).
-pub fn write_text(path: &Path, text: &str) -> Result<(), String> {
-    write_atomic(path, text.as_bytes()).map_err(|e| format!("cannot write {}: {e}", path.display()))
+/// [`write_atomic`] of a text, its error naming the file (for `tradeoff` and `paired`).
+pub fn write_text(path: &Path, text: &str) -> anyhow::Result<()> {
+    use anyhow::Context as _;
+    write_atomic(path, text.as_bytes()).with_context(|| format!("cannot write {}", path.display()))
 }
 
 fn opt(v: Option<f64>) -> String {

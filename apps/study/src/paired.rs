@@ -19,6 +19,7 @@ use crate::analysis::library_options;
 use crate::convert::frame_graph;
 use crate::stats::Stat;
 use crate::tradeoff::{variant_config, Scene, Variant, REFERENCE};
+use anyhow::{anyhow, Context as _};
 use graph_persistence::{persistence, Boundary};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -72,9 +73,9 @@ pub fn run_paired(
     windows: &Windows,
     out: &Path,
     log: &mut dyn FnMut(&str),
-) -> Result<Vec<WindowRow>, String> {
+) -> anyhow::Result<Vec<WindowRow>> {
     let Some(reference) = variants.iter().find(|v| v.name == REFERENCE) else {
-        return Err(format!(
+        return Err(anyhow!(
             "the variants must include the reference `{REFERENCE}`"
         ));
     };
@@ -84,16 +85,17 @@ pub fn run_paired(
         ("frame_every", scene.frame_every),
     ] {
         if !(v.is_finite() && v > 0.0) {
-            return Err(format!("paired windows: `{what}` must be > 0, got {v}"));
+            return Err(anyhow!("paired windows: `{what}` must be > 0, got {v}"));
         }
     }
     if !(windows.settle.is_finite() && windows.settle >= 0.0) || windows.count == 0 {
-        return Err(format!(
+        return Err(anyhow!(
             "paired windows: need at least one window and a settle ≥ 0, got {} and {}",
-            windows.count, windows.settle
+            windows.count,
+            windows.settle
         ));
     }
-    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     // The windows on disk are reused only under the settings that made them (more windows,
     // stresses or variants may be added: they start from the same states).
     let settings = format!(
@@ -111,7 +113,7 @@ pub fn run_paired(
     let settings_path = out.join("paired-settings.txt");
     match std::fs::read_to_string(&settings_path) {
         Ok(old) if old != settings => {
-            return Err(format!(
+            return Err(anyhow!(
                 "{} holds windows of other settings ({}), not {}: choose another folder",
                 out.display(),
                 old.trim(),
@@ -122,7 +124,11 @@ pub fn run_paired(
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
             crate::network::write_text(&settings_path, &settings)?
         }
-        Err(e) => return Err(format!("cannot read {}: {e}", settings_path.display())),
+        Err(e) => {
+            return Err(
+                anyhow::Error::new(e).context(format!("cannot read {}", settings_path.display()))
+            )
+        }
     }
     let csv_path = out.join(CSV_FILE);
     let md_path = out.join("paired.md");
@@ -180,7 +186,7 @@ pub fn run_paired(
     Ok(rows)
 }
 
-type OnWindow<'a> = dyn FnMut(Vec<WindowRow>, &mut Vec<WindowRow>) -> Result<(), String> + 'a;
+type OnWindow<'a> = dyn FnMut(Vec<WindowRow>, &mut Vec<WindowRow>) -> anyhow::Result<()> + 'a;
 
 fn paired_at<S: Space>(
     scene: &Scene,
@@ -190,8 +196,8 @@ fn paired_at<S: Space>(
     windows: &Windows,
     rows: &mut Vec<WindowRow>,
     on_window: &mut OnWindow<'_>,
-) -> Result<(), String> {
-    let fail = |e: suspension::SimError| format!("σ̃ = {stress}: {e}");
+) -> anyhow::Result<()> {
+    let fail = |e: suspension::SimError| anyhow::Error::new(e).context(format!("σ̃ = {stress}"));
     let mut base = Simulation::<S>::new(base_config).map_err(fail)?;
     shear(&mut base, scene.transient, f64::INFINITY, &mut |_| Ok(()))?;
     for w in 0..windows.count {
@@ -236,7 +242,7 @@ fn measure<S: Space>(
     start: f64,
     variant: &str,
     windows: &Windows,
-) -> Result<WindowRow, String> {
+) -> anyhow::Result<WindowRow> {
     let clock = std::time::Instant::now();
     let steps0 = sim.steps();
     let mut analysing = std::time::Duration::ZERO;
@@ -247,9 +253,8 @@ fn measure<S: Space>(
     shear(sim, g0 + windows.window, scene.frame_every, &mut |s| {
         let t = std::time::Instant::now();
         // Only the periodic quotient is compared, so only it is computed.
-        let (graph, _) = frame_graph(&s.frame()).map_err(|e| e.to_string())?;
-        let p = persistence(&graph, &library_options(Boundary::Periodic, false))
-            .map_err(|e| e.to_string())?;
+        let (graph, _) = frame_graph(&s.frame())?;
+        let p = persistence(&graph, &library_options(Boundary::Periodic, false))?;
         taus.push(p.total_persistence(1) / particles);
         analysing += t.elapsed();
         Ok(())
@@ -275,8 +280,8 @@ fn shear<S: Space>(
     sim: &mut Simulation<S>,
     end: f64,
     every: f64,
-    frame: &mut dyn FnMut(&Simulation<S>) -> Result<(), String>,
-) -> Result<(), String> {
+    frame: &mut dyn FnMut(&Simulation<S>) -> anyhow::Result<()>,
+) -> anyhow::Result<()> {
     let first = Some(sim.strain() + every).filter(|f| f.is_finite());
     let frames = std::iter::successors(first, |f| Some(f + every));
     let mut guards = Guards {
@@ -297,9 +302,9 @@ fn shear<S: Space>(
             }
             Ok::<(), Box<dyn std::error::Error + Send + Sync>>(())
         })
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| anyhow!(e))?;
     if stop == Stop::Jammed {
-        return Err(format!(
+        return Err(anyhow!(
             "jammed at strain {:.4} (η_r infinite): the window cannot reach strain {end}",
             sim.strain()
         ));
@@ -332,19 +337,19 @@ fn rows_csv(rows: &[WindowRow]) -> String {
 
 /// Reads `paired-windows.csv`, the table that [`run_paired`] resumes from; an error names the
 /// line and the field.
-pub fn read_rows(path: &Path) -> Result<Vec<WindowRow>, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+pub fn read_rows(path: &Path) -> anyhow::Result<Vec<WindowRow>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
     let mut lines = text.lines();
     if lines.next() != Some(HEADER) {
-        return Err(format!(
+        return Err(anyhow!(
             "{}: line 1 is not the header `{HEADER}`; move the file away to start over",
             path.display()
         ));
     }
     let mut rows = Vec::new();
     for (k, line) in lines.enumerate().filter(|(_, l)| !l.trim().is_empty()) {
-        let bad = |what: &str| format!("{}, line {}: {what}", path.display(), k + 2);
+        let bad = |what: &str| anyhow!("{}, line {}: {what}", path.display(), k + 2);
         let f: Vec<&str> = line.split(',').collect();
         if f.len() != 9 {
             return Err(bad(&format!("{} fields, expected 9", f.len())));
@@ -572,14 +577,20 @@ mod tests {
             settle: 0.0,
             ..windows.clone()
         };
-        let e = run_paired(&scene, &variants, &other, dir.path(), &mut |_| {}).unwrap_err();
+        let e = format!(
+            "{:#}",
+            run_paired(&scene, &variants, &other, dir.path(), &mut |_| {}).unwrap_err()
+        );
         assert!(
             e.contains("other settings") && e.contains("settle=0.02"),
             "{e}"
         );
         // A damaged file is refused with its line, not overwritten.
         std::fs::write(&csv_path, format!("{HEADER}\n1,0,0.02,x,abc,0,2,10,0.1\n")).unwrap();
-        let e = run_paired(&scene, &variants, &windows, dir.path(), &mut |_| {}).unwrap_err();
+        let e = format!(
+            "{:#}",
+            run_paired(&scene, &variants, &windows, dir.path(), &mut |_| {}).unwrap_err()
+        );
         assert!(e.contains("line 2") && e.contains("`abc`"), "{e}");
     }
 }

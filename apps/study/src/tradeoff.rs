@@ -120,7 +120,7 @@ pub fn variant_config(
     scene: &Scene,
     stress: f64,
     v: &Variant,
-) -> Result<suspension::Config, String> {
+) -> anyhow::Result<suspension::Config> {
     let base = suspension::Config::default();
     let config = suspension::Config {
         dim: scene.dim,
@@ -142,7 +142,7 @@ pub fn variant_config(
         frames_per_chunk: CHECKPOINT_FRAMES,
         ..base
     };
-    config.validate().map_err(|e| e.to_string())?;
+    config.validate()?;
     Ok(config)
 }
 
@@ -152,7 +152,7 @@ fn stress_dir(out: &Path, stress: f64) -> PathBuf {
 
 /// Runs (or resumes, or skips when finished) one variant and measures it.
 fn run_variant(scene: &Scene, stress: f64, v: &Variant, dir: &Path) -> anyhow::Result<Measured> {
-    let config = variant_config(scene, stress, v).map_err(anyhow::Error::msg)?;
+    let config = variant_config(scene, stress, v)?;
     let sim = dir.join("sim");
     let status = suspension::run_status(&sim)?;
     let summary = match status {
