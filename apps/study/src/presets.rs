@@ -113,8 +113,8 @@ pub const CAMPAIGN_INTEGRATOR: suspension::Integrator = suspension::Integrator::
 
 /// The campaign's step bound with [`CAMPAIGN_INTEGRATOR`]: by paired windows against the
 /// converged explicit scheme (apps/suspension/docs/scheme-pairs), 2D σ̃ = 10: +0.01 % ± 0.11 %;
-/// 3D σ̃ = 1: −0.02 % ± 0.01 %; 3D σ̃ = 10: −0.05 % (three windows: +0.09, 0.00, −0.23 %),
-/// where 10⁻² missed one window by 3.8 %.
+/// 3D σ̃ = 1: −0.02 % ± 0.01 %; 3D σ̃ = 10: −0.03 % ± 0.07 % (four windows), where 10⁻²
+/// missed two windows by −3.8 % and +2.3 %.
 pub const CAMPAIGN_DISP_MAX: f64 = 3e-3;
 
 /// Strain of every campaign run.
