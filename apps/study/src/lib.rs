@@ -3,6 +3,7 @@
 
 pub mod adapters;
 pub mod analysis;
+pub mod archive;
 pub mod convert;
 pub mod fabric;
 pub mod network;

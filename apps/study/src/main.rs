@@ -73,6 +73,15 @@ enum Command {
         /// Sweep folder, or a folder whose sub-folders are sweeps.
         dir: PathBuf,
     },
+    /// Copy a campaign's ended points without their frames into a folder small enough to
+    /// commit; the copy is a campaign folder that `report` reads and `full --out` continues.
+    #[command(after_help = "Example: study archive study-full apps/study/docs/campaign/data")]
+    Archive {
+        /// The campaign (or sweep) folder.
+        from: PathBuf,
+        /// The archive folder (created or updated).
+        to: PathBuf,
+    },
     /// The boundary study: open vs periodic τ/N against σ̃ and N.
     #[command(
         after_help = "Example: study boundary --dim 3 --phi 0.56 --particles 250,500 --stress 1,10 --strain 3 --out boundary-3d"
@@ -363,6 +372,17 @@ fn run(cli: Cli) -> Result<()> {
         }
         Command::Status { dir } => status(&dir)?,
         Command::Report { dir } => report(&dir)?,
+        Command::Archive { from, to } => {
+            let s = study::archive::archive(&from, &to)?;
+            eprintln!(
+                "archive: {} ended points of {} sweeps in {} ({} files written, {:.1} MB)",
+                s.points,
+                s.sweeps,
+                to.display(),
+                s.written,
+                s.bytes as f64 / 1e6
+            );
+        }
         Command::Boundary(a) => {
             let states = grid(&[a.dim], &[a.phi], &a.stress, &a.particles);
             run_sweep(
