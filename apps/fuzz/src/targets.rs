@@ -988,7 +988,9 @@ fn sweep_manifest(bytes: &[u8], dir: &Path) -> Outcome {
 
 fn diagrams_jsonl(bytes: &[u8], dir: &Path) -> Outcome {
     let path = write(dir, "diagrams.jsonl", bytes);
-    study::network::read_diagrams(&path).map(drop)
+    study::network::read_diagrams(&path)
+        .map(drop)
+        .map_err(|e| format!("{e:#}"))
 }
 
 fn averages_json(bytes: &[u8], dir: &Path) -> Outcome {
@@ -998,7 +1000,9 @@ fn averages_json(bytes: &[u8], dir: &Path) -> Outcome {
 
 fn betti_mean_csv(bytes: &[u8], dir: &Path) -> Outcome {
     let path = write(dir, "betti_mean.csv", bytes);
-    study::network::read_betti_mean(&path).map(drop)
+    study::network::read_betti_mean(&path)
+        .map(drop)
+        .map_err(|e| format!("{e:#}"))
 }
 
 fn paired_windows_csv(bytes: &[u8], dir: &Path) -> Outcome {

@@ -551,7 +551,7 @@ fn report(dir: &Path) -> Result<()> {
 }
 
 fn boundary_outputs(dir: &Path) -> Result<()> {
-    let md = study::boundary::write_boundary_outputs(dir).map_err(anyhow::Error::msg)?;
+    let md = study::boundary::write_boundary_outputs(dir)?;
     println!("{md}");
     Ok(())
 }

@@ -651,14 +651,15 @@ pub struct DiagramRecord {
 }
 
 /// Read `diagrams.jsonl`.
-pub fn read_diagrams(path: &Path) -> Result<Vec<DiagramRecord>, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+pub fn read_diagrams(path: &Path) -> anyhow::Result<Vec<DiagramRecord>> {
+    use anyhow::Context;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
     text.lines()
-        .filter(|l| !l.trim().is_empty())
         .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
         .map(|(k, l)| {
-            serde_json::from_str(l).map_err(|e| format!("{}, line {}: {e}", path.display(), k + 1))
+            serde_json::from_str(l).with_context(|| format!("{}, line {}", path.display(), k + 1))
         })
         .collect()
 }
@@ -880,29 +881,33 @@ pub struct BettiMeanRow {
     pub beta1_per_n: f64,
 }
 
-/// Read `betti_mean.csv` (for the report).
-pub fn read_betti_mean(path: &Path) -> Result<Vec<BettiMeanRow>, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let mut out = Vec::new();
-    for (k, line) in text.lines().enumerate().skip(1) {
-        let f: Vec<&str> = line.split(',').collect();
-        if f.len() < 8 {
-            return Err(format!(
-                "{}, line {}: expected 9 columns",
-                path.display(),
-                k + 1
-            ));
-        }
-        let num = |s: &str| s.parse::<f64>().unwrap_or(f64::NAN);
-        out.push(BettiMeanRow {
-            boundary: f[0].to_string(),
-            f: num(f[1]),
-            beta0_per_n: num(f[6]),
-            beta1_per_n: num(f[7]),
-        });
+/// Read `betti_mean.csv` (for the report): the columns by name, an empty mean (no frame)
+/// as NaN.
+pub fn read_betti_mean(path: &Path) -> anyhow::Result<Vec<BettiMeanRow>> {
+    use anyhow::Context;
+    #[derive(serde::Deserialize)]
+    struct Row {
+        boundary: String,
+        #[serde(rename = "F")]
+        f: f64,
+        beta0_per_n: Option<f64>,
+        beta1_per_n: Option<f64>,
     }
-    Ok(out)
+    let mut reader =
+        csv::Reader::from_path(path).with_context(|| format!("cannot read {}", path.display()))?;
+    reader
+        .deserialize()
+        .enumerate()
+        .map(|(k, row)| {
+            let r: Row = row.with_context(|| format!("{}, row {}", path.display(), k + 1))?;
+            Ok(BettiMeanRow {
+                boundary: r.boundary,
+                f: r.f,
+                beta0_per_n: r.beta0_per_n.unwrap_or(f64::NAN),
+                beta1_per_n: r.beta1_per_n.unwrap_or(f64::NAN),
+            })
+        })
+        .collect()
 }
 
 /// Read `averages.json`.

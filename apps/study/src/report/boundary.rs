@@ -10,6 +10,7 @@
 
 use super::*;
 use crate::stats::Stat;
+use anyhow::Context;
 use serde::Serialize;
 
 /// One (σ̃, N) row of the boundary table.
@@ -302,7 +303,7 @@ pub fn boundary_rows(points: &[PointData]) -> Vec<BoundaryRow> {
 }
 
 /// Figure 9 from boundary rows (also used by `study boundary`).
-pub fn boundary_figure(rows: &[BoundaryRow], out: &Path, stem: &str) -> Result<(), String> {
+pub fn boundary_figure(rows: &[BoundaryRow], out: &Path, stem: &str) -> anyhow::Result<()> {
     let mut ns: Vec<usize> = rows.iter().map(|r| r.particles).collect();
     ns.sort();
     ns.dedup();
@@ -375,13 +376,12 @@ pub fn boundary_figure(rows: &[BoundaryRow], out: &Path, stem: &str) -> Result<(
     saved(&fig, out, stem)
 }
 
-pub(super) fn fig9_boundary(points: &[PointData], out: &Path) -> Result<Vec<FigureEntry>, String> {
+pub(super) fn fig9_boundary(points: &[PointData], out: &Path) -> anyhow::Result<Vec<FigureEntry>> {
     let rows = boundary_rows(points);
     if rows.is_empty() {
-        return Err(
+        anyhow::bail!(
             "needs the same (dimension, φ) at two or more system sizes N; run `study boundary` (it writes a \
              sweep the report picks up)"
-                .into(),
         );
     }
     let mut by: BTreeMap<(usize, Phi), Vec<BoundaryRow>> = BTreeMap::new();
@@ -396,8 +396,9 @@ pub(super) fn fig9_boundary(points: &[PointData], out: &Path) -> Result<Vec<Figu
             format!("fig9_boundary_{d}d_phi{phi}")
         };
         boundary_figure(rs, out, &stem)?;
-        crate::network::write_atomic(&out.join(format!("{stem}.csv")), table_csv(rs).as_bytes())
-            .map_err(|e| e.to_string())?;
+        let table = out.join(format!("{stem}.csv"));
+        crate::network::write_atomic(&table, table_csv(rs).as_bytes())
+            .with_context(|| format!("cannot write {}", table.display()))?;
         entries.push(entry(
             "9",
             &stem,
@@ -415,18 +416,16 @@ pub(super) fn fig9_boundary(points: &[PointData], out: &Path) -> Result<Vec<Figu
 
 /// `study boundary`'s outputs in DIR: `boundary.csv`, `boundary.md` (the table and the
 /// verdict) and the figure, from the points of the sweep in DIR. Returns the Markdown.
-pub fn write_boundary_outputs(dir: &Path) -> Result<String, String> {
-    let (points, _) = collect(dir).map_err(|e| e.to_string())?;
+pub fn write_boundary_outputs(dir: &Path) -> anyhow::Result<String> {
+    let (points, _) = collect(dir)?;
     let rows = boundary_rows(&points);
     if rows.is_empty() {
-        return Err(
-            "no boundary table: the sweep needs two or more sizes at a common stress".into(),
-        );
+        anyhow::bail!("no boundary table: the sweep needs two or more sizes at a common stress");
     }
     let write = |name: &str, text: &str| {
         let path = dir.join(name);
         crate::network::write_atomic(&path, text.as_bytes())
-            .map_err(|e| format!("cannot write {}: {e}", path.display()))
+            .with_context(|| format!("cannot write {}", path.display()))
     };
     write("boundary.csv", &table_csv(&rows))?;
     let md = format!(

@@ -4,7 +4,7 @@ use super::*;
 
 // ---------------------------------------------------------------- figure 10
 
-pub(super) fn fig10_fabric(points: &[PointData], out: &Path) -> Result<Vec<FigureEntry>, String> {
+pub(super) fn fig10_fabric(points: &[PointData], out: &Path) -> anyhow::Result<Vec<FigureEntry>> {
     let gs = main_groups(points);
     let mut anisotropy = Vec::new();
     let mut angle = Vec::new();
@@ -40,7 +40,7 @@ pub(super) fn fig10_fabric(points: &[PointData], out: &Path) -> Result<Vec<Figur
     }
     let measured = |s: &Vec<Series>| s.iter().any(|s| s.points.iter().any(|p| p.1.is_finite()));
     if !measured(&anisotropy) {
-        return Err("no frame with frictional contacts".into());
+        anyhow::bail!("no frame with frictional contacts");
     }
     let fig = Panels {
         title: "Fabric of the frictional contacts in the flow–gradient plane".into(),

@@ -338,9 +338,9 @@ pub fn make_report(dir: &Path) -> Result<ReportSummary, ReportError> {
         rep.missing
             .push("every figure: no complete state point was found".into());
     } else {
-        let mut add = |r: Result<Vec<FigureEntry>, String>, what: &str| match r {
+        let mut add = |r: anyhow::Result<Vec<FigureEntry>>, what: &str| match r {
             Ok(v) => rep.figures.extend(v),
-            Err(e) => rep.missing.push(format!("{what}: {e}")),
+            Err(e) => rep.missing.push(format!("{what}: {e:#}")),
         };
         add(fig1_flow_curves(&points, &out), "Figure 1 (flow curves)");
         add(
@@ -385,10 +385,9 @@ fn entry(number: &str, stem: &str, caption: String) -> FigureEntry {
     }
 }
 
-fn saved(fig: &impl Figure, out: &Path, stem: &str) -> Result<(), String> {
-    save(fig, &out.join(stem))
-        .map(|_| ())
-        .map_err(|e| e.to_string())
+fn saved(fig: &impl Figure, out: &Path, stem: &str) -> anyhow::Result<()> {
+    save(fig, &out.join(stem))?;
+    Ok(())
 }
 
 fn provenance(pts: &[&PointData]) -> String {

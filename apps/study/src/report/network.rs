@@ -159,10 +159,6 @@ impl Figure for NetworkFigure {
     }
 }
 
-fn last_frame(p: &PointData) -> Result<Frame, String> {
-    crate::source::last_frame(&p.run_dir()).map_err(|e| e.to_string())
-}
-
 /// `k` indices spread evenly over `0..n`, ends included.
 pub(super) fn spread(n: usize, k: usize) -> Vec<usize> {
     if n <= k {
@@ -175,14 +171,14 @@ pub(super) fn spread(n: usize, k: usize) -> Vec<usize> {
     idx
 }
 
-pub(super) fn fig2_3_network(points: &[PointData], out: &Path) -> Result<Vec<FigureEntry>, String> {
-    let (key, group) =
-        pick_2d_group(points).ok_or("no 2D state point (the network drawings are 2D)")?;
+pub(super) fn fig2_3_network(points: &[PointData], out: &Path) -> anyhow::Result<Vec<FigureEntry>> {
+    let (key, group) = pick_2d_group(points)
+        .ok_or_else(|| anyhow::anyhow!("no 2D state point (the network drawings are 2D)"))?;
     let chosen = spread(group.len(), 4);
     let mut panels = Vec::new();
     for &i in &chosen {
         let p = group[i];
-        let f = last_frame(p)?;
+        let f = crate::source::last_frame(&p.run_dir())?;
         panels.push(NetPanel {
             title: format!("σ̃ = {}, strain γ = {:.2}", p.stress(), f.strain),
             frame: f,
@@ -211,7 +207,7 @@ pub(super) fn fig2_3_network(points: &[PointData], out: &Path) -> Result<Vec<Fig
     saved(&fig, out, "fig2a_networks")?;
     // The filtration of one frame: the largest stress of the group.
     let p = group[group.len() - 1];
-    let frame = last_frame(p)?;
+    let frame = crate::source::last_frame(&p.run_dir())?;
     let fmax = frame
         .interactions
         .iter()
@@ -284,7 +280,7 @@ fn fig3_one_frame(
     key: &GroupKey,
     thresholds: &[f64],
     out: &Path,
-) -> Result<Vec<FigureEntry>, String> {
+) -> anyhow::Result<Vec<FigureEntry>> {
     let fmax = frame
         .interactions
         .iter()
@@ -305,8 +301,7 @@ fn fig3_one_frame(
             grid: grid.clone(),
             force_scale: p.settings.force_scale,
         },
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     let xs = grid.values();
     let mut betti = Vec::new();
     for (bi, b) in r.results.iter().enumerate() {

@@ -11,7 +11,7 @@ use graph_persistence::Boundary;
 pub(super) fn fig1_flow_curves(
     points: &[PointData],
     out: &Path,
-) -> Result<Vec<FigureEntry>, String> {
+) -> anyhow::Result<Vec<FigureEntry>> {
     let gs = main_groups(points);
     let mut rate = Vec::new();
     let mut stress = Vec::new();
@@ -67,7 +67,7 @@ pub(super) fn fig1_flow_curves(
         });
     }
     if used.is_empty() {
-        return Err("no point has a rheology series (rheology.csv / data_*)".into());
+        anyhow::bail!("no point has a rheology series (rheology.csv / data_*)");
     }
     let fig = Panels {
         title: "Flow curves: relative viscosity η_r (stress-controlled: η_r = σ̃ / mean shear rate)"
@@ -113,7 +113,7 @@ pub(super) fn fig1_flow_curves(
 pub(super) fn fig7_viscosity_topology(
     points: &[PointData],
     out: &Path,
-) -> Result<Vec<FigureEntry>, String> {
+) -> anyhow::Result<Vec<FigureEntry>> {
     let gs = main_groups(points);
     let eta = |p: &PointData| p.averages.rheology.as_ref().and_then(|r| r.eta_r);
     let mut charts = Vec::new();
@@ -240,7 +240,7 @@ pub(super) fn fig7_viscosity_topology(
         });
     }
     if used.is_empty() {
-        return Err("no state point has both rheology and τ1".into());
+        anyhow::bail!("no state point has both rheology and τ1");
     }
     let fig = Panels {
         title: "Viscosity against loop persistence".into(),

@@ -10,7 +10,7 @@ use graph_persistence::Boundary;
 pub(super) fn fig4_total_persistence(
     points: &[PointData],
     out: &Path,
-) -> Result<Vec<FigureEntry>, String> {
+) -> anyhow::Result<Vec<FigureEntry>> {
     let gs = main_groups(points);
     let mut charts = Vec::new();
     let mut any = false;
@@ -43,7 +43,7 @@ pub(super) fn fig4_total_persistence(
         }
     }
     if !any {
-        return Err("no state points".into());
+        anyhow::bail!("no state points");
     }
     let fig = Panels {
         title:
@@ -148,8 +148,8 @@ impl Figure for DensityFigure {
     }
 }
 
-pub(super) fn fig5_densities(points: &[PointData], out: &Path) -> Result<Vec<FigureEntry>, String> {
-    let (key, group) = pick_2d_group(points).ok_or("no 2D state point")?;
+pub(super) fn fig5_densities(points: &[PointData], out: &Path) -> anyhow::Result<Vec<FigureEntry>> {
+    let (key, group) = pick_2d_group(points).ok_or_else(|| anyhow::anyhow!("no 2D state point"))?;
     let mut panels = Vec::new();
     let mut hi: f64 = 0.0;
     for p in &group {
@@ -175,7 +175,7 @@ pub(super) fn fig5_densities(points: &[PointData], out: &Path) -> Result<Vec<Fig
         panels.push((format!("σ̃ = {}", p.stress()), pts, ess));
     }
     if panels.iter().all(|p| p.1.is_empty()) {
-        return Err("no finite β0 points after the transient".into());
+        anyhow::bail!("no finite β0 points after the transient");
     }
     let fig = DensityFigure {
         title: format!(
@@ -208,7 +208,7 @@ pub(super) fn fig5_densities(points: &[PointData], out: &Path) -> Result<Vec<Fig
 pub(super) fn fig6_betti_curves(
     points: &[PointData],
     out: &Path,
-) -> Result<Vec<FigureEntry>, String> {
+) -> anyhow::Result<Vec<FigureEntry>> {
     let gs = main_groups(points);
     let mut charts = Vec::new();
     let mut used = Vec::new();
@@ -252,7 +252,7 @@ pub(super) fn fig6_betti_curves(
         }
     }
     if used.is_empty() {
-        return Err("no mean Betti curves (betti_mean.csv)".into());
+        anyhow::bail!("no mean Betti curves (betti_mean.csv)");
     }
     let fig = Panels {
         title: "Mean Betti curves per particle after the transient (periodic quotient)".into(),
@@ -276,7 +276,7 @@ pub(super) fn fig6_betti_curves(
 
 // ---------------------------------------------------------------- figure 8
 
-pub(super) fn fig8_spanning(points: &[PointData], out: &Path) -> Result<Vec<FigureEntry>, String> {
+pub(super) fn fig8_spanning(points: &[PointData], out: &Path) -> anyhow::Result<Vec<FigureEntry>> {
     let gs = main_groups(points);
     let mut thr = Vec::new();
     let mut frac = Vec::new();
