@@ -1,7 +1,6 @@
 //! The study: suspension frames → frictional-contact networks → persistence (open and periodic
 //! conventions) → averages, sweeps, figures and the boundary study.
 
-pub mod adapters;
 pub mod analysis;
 pub mod archive;
 pub mod convert;

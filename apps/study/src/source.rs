@@ -37,13 +37,25 @@ pub enum SourceError {
         /// Cause.
         source: std::io::Error,
     },
-    /// A frame file was malformed.
-    #[error("{path}: {message}")]
+    /// The simulator's reader refused a run's frames.
+    #[error("cannot read the frames of {path}")]
     Frames {
-        /// Path.
+        /// The run folder.
         path: PathBuf,
         /// What was wrong.
-        message: String,
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+    /// A line of `frames.jsonl` is not a frame.
+    #[error("{path}, line {line}: not a frame")]
+    FramesJson {
+        /// The file.
+        path: PathBuf,
+        /// Its line (from 1).
+        line: usize,
+        /// What was wrong.
+        #[source]
+        source: serde_json::Error,
     },
     /// The run has no frames.
     #[error("{0}: the run has no frames")]
@@ -123,7 +135,7 @@ pub fn detect(dir: &Path) -> Result<RunFormat, SourceError> {
     if dir.join(FRAMES_JSONL).is_file() {
         return Ok(RunFormat::Jsonl);
     }
-    let frames = crate::adapters::frames_dir(dir);
+    let frames = frames_dir(dir);
     if dir.join("run.toml").is_file()
         || frames.join(suspension::frames_io::PARTICLES_TABLE).is_dir()
     {
@@ -148,9 +160,9 @@ pub struct RunStream {
 /// Open a run folder of any known format for streaming.
 pub fn open_run(dir: &Path) -> Result<RunStream, SourceError> {
     let format = detect(dir)?;
-    let frames_error = |message: String| SourceError::Frames {
+    let frames_error = |e: Box<dyn std::error::Error + Send + Sync>| SourceError::Frames {
         path: dir.to_path_buf(),
-        message,
+        source: e,
     };
     let rheology_csv = || -> Result<Option<RheologySeries>, SourceError> {
         let r = dir.join("rheology.csv");
@@ -166,7 +178,7 @@ pub fn open_run(dir: &Path) -> Result<RunStream, SourceError> {
             (Box::new(std::iter::once(Ok(frames))), rheology_csv()?)
         }
         RunFormat::Lfdem => {
-            let frames = crate::adapters::read_lfdem(dir).map_err(frames_error)?;
+            let frames = suspension::lfdem::read_folder(dir).map_err(|e| frames_error(e.into()))?;
             let data = list(dir)?.into_iter().find(|p| starts(p, "data_"));
             let rheo = match data {
                 Some(p) => Some(read_lfdem_data(&p)?),
@@ -175,13 +187,13 @@ pub fn open_run(dir: &Path) -> Result<RunStream, SourceError> {
             (Box::new(std::iter::once(Ok(frames))), rheo)
         }
         RunFormat::Suspension => {
-            let chunks = suspension::frames_io::read_run_chunks(&crate::adapters::frames_dir(dir))
-                .map_err(|e| frames_error(e.to_string()))?;
+            let chunks = suspension::frames_io::read_run_chunks(&frames_dir(dir))
+                .map_err(|e| frames_error(e.into()))?;
             let path = dir.to_path_buf();
             let batches = chunks.map(move |c| {
                 c.map_err(|e| SourceError::Frames {
                     path: path.clone(),
-                    message: e.to_string(),
+                    source: e.into(),
                 })
             });
             (Box::new(batches), rheology_csv()?)
@@ -216,7 +228,7 @@ pub fn load_run(dir: &Path) -> Result<Run, SourceError> {
 /// The last frame of a run: of our simulator's runs only the last chunk is read.
 pub fn last_frame(dir: &Path) -> Result<Frame, SourceError> {
     let frames = if detect(dir)? == RunFormat::Suspension {
-        let frames_dir = crate::adapters::frames_dir(dir);
+        let frames_dir = frames_dir(dir);
         let chunks = suspension::frames_io::list_chunks(&frames_dir);
         chunks
             .and_then(|c| match c.last() {
@@ -225,7 +237,7 @@ pub fn last_frame(dir: &Path) -> Result<Frame, SourceError> {
             })
             .map_err(|e| SourceError::Frames {
                 path: dir.to_path_buf(),
-                message: e.to_string(),
+                source: e.into(),
             })?
     } else {
         load_run(dir)?.frames
@@ -246,9 +258,10 @@ pub fn read_jsonl(path: &Path) -> Result<Vec<Frame>, SourceError> {
         .enumerate()
         .filter(|(_, l)| !l.trim().is_empty())
         .map(|(k, l)| {
-            serde_json::from_str(l).map_err(|e| SourceError::Frames {
+            serde_json::from_str(l).map_err(|source| SourceError::FramesJson {
                 path: path.to_path_buf(),
-                message: format!("line {}: {e}", k + 1),
+                line: k + 1,
+                source,
             })
         })
         .collect()
@@ -263,4 +276,14 @@ pub fn write_jsonl(path: &Path, frames: &[Frame]) -> std::io::Result<()> {
         writeln!(w)?;
     }
     w.flush()
+}
+
+/// The frames folder of a run folder: `RUN/frames` when it exists, else `RUN` itself.
+pub fn frames_dir(dir: &Path) -> std::path::PathBuf {
+    let sub = dir.join(suspension::frames_io::FRAMES_SUBDIR);
+    if sub.is_dir() {
+        sub
+    } else {
+        dir.to_path_buf()
+    }
 }
