@@ -3,8 +3,8 @@
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use graph_persistence::{
-    bottleneck, persistence, persistence_with_cycles, wasserstein, Boundary, EssentialPolicy,
-    Options, Order,
+    bottleneck, persistence, persistence_with_cycles, wasserstein, Boundary, Cycles,
+    EssentialPolicy, Options, Order,
 };
 use persistence_cli::diagram_file::{close_at, read_diagram};
 use persistence_cli::input::{self, Parallel};
@@ -89,6 +89,11 @@ enum Command {
         /// Attach a representative cycle (edge indices, 0-based data rows) to each loop.
         #[arg(long)]
         cycles: bool,
+        /// With --cycles: refuse, before writing anything, when the cycles would list more
+        /// than this many edges in all (about 13 bytes of JSON each; loops on large random
+        /// networks average hundreds of edges, so the cycles can outgrow the disk).
+        #[arg(long, value_name = "N", default_value_t = 100_000_000)]
+        max_cycle_entries: u64,
         /// Parallel edges (same endpoints and shift): `keep` every copy (each closes a
         /// loop), keep the `first` to enter the filtration, or refuse them (`error`).
         #[arg(long, value_enum, default_value = "keep")]
@@ -149,6 +154,7 @@ fn run(cli: Cli) -> Result<i32> {
             boundary,
             triangles,
             cycles,
+            max_cycle_entries,
             parallel,
             pretty,
             output,
@@ -229,6 +235,7 @@ fn run(cli: Cli) -> Result<i32> {
             // Cycles are walked while they are written, never all held.
             let (p, reps) = if cycles {
                 let (p, c) = persistence_with_cycles(g, &options).with_context(|| name.clone())?;
+                check_cycle_entries(&c, max_cycle_entries).with_context(|| name.clone())?;
                 (p, Some(c))
             } else {
                 (
@@ -381,4 +388,23 @@ fn write_to(
             file.commit()
         }
     }
+}
+
+/// Refuses cycles that would list more than `max` edges in all, counting (and walking) only
+/// until the limit is passed, so that a refusal costs at most `max` steps and writes nothing.
+fn check_cycle_entries(cycles: &Cycles<'_>, max: u64) -> Result<()> {
+    let mut total = 0u64;
+    for j in 0..cycles.len() {
+        total += cycles.cycle_walk(j).len() as u64;
+        total += cycles.death_cycle(j).map_or(0, |d| d.len() as u64);
+        if total > max {
+            bail!(
+                "the representative cycles list more than {max} edges in all (--max-cycle-entries; \
+                 {} of {} loops walked): raise the limit or leave out --cycles",
+                j + 1,
+                cycles.len()
+            );
+        }
+    }
+    Ok(())
 }

@@ -645,3 +645,42 @@ fn distance_refuses_what_it_cannot_compare() {
         "p = -1",
     );
 }
+
+#[test]
+fn cycles_beyond_the_entry_limit_are_refused_before_anything_is_written() {
+    // Two loops: the ring's four edges, and a triangle 0-1-4 (three edges): seven entries.
+    let csv = "source,target,weight,shift_x,shift_y\n0,1,4,0,0\n1,2,3,0,0\n2,3,2,0,0\n3,0,1,1,0\n1,4,5,0,0\n4,0,0.5,0,0\n";
+    let path = write("limit.csv", csv);
+    let out_file = path.with_file_name("limit.json");
+    let _ = std::fs::remove_file(&out_file);
+    let run = |limit: &str| {
+        bin()
+            .args(["diagram", "--cycles", "--max-cycle-entries", limit, "-o"])
+            .arg(&out_file)
+            .arg(&path)
+            .output()
+            .unwrap()
+    };
+    let refused = run("6");
+    assert_eq!(refused.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        err.contains("more than 6 edges") && err.contains("2 of 2 loops"),
+        "{err}"
+    );
+    assert!(!out_file.exists(), "a refusal leaves no output file");
+    let ok = run("7");
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let v: Value = serde_json::from_slice(&std::fs::read(&out_file).unwrap()).unwrap();
+    let entries: usize = v["diagrams"][1]["pairs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["cycle"].as_array().unwrap().len())
+        .sum();
+    assert_eq!(entries, 7);
+}
