@@ -46,7 +46,11 @@ pub fn suspension_config(
         ..suspension::Config::default()
     };
     let mut config = suspension::Config {
-        disp_max: settings.disp_max.unwrap_or(config.disp_max),
+        // A sweep that names no step ran (and runs) Euler's default step; one with a
+        // second-order integrator names its step (presets.rs).
+        disp_max: settings
+            .disp_max
+            .unwrap_or(suspension::config::EULER_DISP_MAX),
         ..config
     };
     if let Some(t) = settings.tolerance {

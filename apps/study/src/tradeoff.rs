@@ -140,6 +140,8 @@ pub fn variant_config(
         // killed variant resumes close to where it stopped rather than at its last whole
         // strain unit: a 3D reference at σ̃ = 10 takes half an hour per strain.
         frames_per_chunk: CHECKPOINT_FRAMES,
+        // Every variant of this table is a first-order step.
+        integrator: suspension::Integrator::Euler,
         ..base
     };
     config.validate()?;

@@ -38,10 +38,14 @@ impl std::fmt::Display for Fidelity {
 }
 
 /// Time integration of the positions, the strain and the contact springs.
+///
+/// `Integrator::default()` is Euler: what a record written before the integrator was a
+/// setting ran (a `run.toml` or a sweep manifest without the key). A new [`Config`] defaults
+/// to [`DEFAULT_INTEGRATOR`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Integrator {
-    /// Explicit Euler, first order: one velocity solve per step (the default).
+    /// Explicit Euler, first order: one velocity solve per step.
     #[default]
     Euler,
     /// Heun's predictor–corrector (explicit trapezoidal rule), second order: velocities at the
@@ -192,9 +196,10 @@ pub struct Config {
     /// `disp_max` does). Default on: as accurate as the reference simulator's explicit
     /// springs at 2–4× fewer steps (measured; apps/suspension/README.md).
     pub implicit_springs: bool,
-    /// Time integrator: `euler` (default; first order), or the second-order two-stage
-    /// `heun` and `midpoint` (two velocity solves per step; with `implicit_springs` the
-    /// springs follow the trapezoidal rule, apps/suspension/docs/model.md, time stepping).
+    /// Time integrator: `midpoint` (default, with `disp_max` [`DEFAULT_DISP_MAX`]) or `heun`,
+    /// second order with two velocity solves per step (with `implicit_springs` the springs
+    /// follow the trapezoidal rule, apps/suspension/docs/model.md, time stepping); or `euler`,
+    /// first order with one solve per step (what a `tolerance` is calibrated for).
     pub integrator: Integrator,
     /// Verlet skin (a units).
     pub skin: f64,
@@ -223,6 +228,18 @@ pub struct Config {
     pub max_wall: Option<f64>,
 }
 
+/// The default integrator and step: second order at `disp_max = 3·10⁻³`, measured by paired
+/// windows within 0.1 % of the converged η_r in 2D (σ̃ = 10) and 3D (σ̃ = 1 and 10), as
+/// accurate as the reference simulator's own scheme (explicit springs, Euler, 10⁻³) at about
+/// 1.6× fewer velocity solves (apps/suspension/docs/scheme-pairs). Euler at 10⁻³, the default
+/// before, errs by +0.2–0.5 % in the thickened state.
+pub const DEFAULT_INTEGRATOR: Integrator = Integrator::Midpoint;
+/// The default step bound, with [`DEFAULT_INTEGRATOR`].
+pub const DEFAULT_DISP_MAX: f64 = 3e-3;
+/// The step bound of the reference simulator's scheme (explicit springs, Euler), the default
+/// with Euler before [`DEFAULT_INTEGRATOR`] was second order.
+pub const EULER_DISP_MAX: f64 = 1e-3;
+
 impl Default for Config {
     fn default() -> Self {
         Config {
@@ -248,11 +265,11 @@ impl Default for Config {
             solve_all_dofs: false,
             one_body_stresslet: false,
             delta: 1e-3,
-            disp_max: 1e-3,
+            disp_max: DEFAULT_DISP_MAX,
             tolerance: None,
             dt_stability: 0.5,
             implicit_springs: true,
-            integrator: Integrator::Euler,
+            integrator: DEFAULT_INTEGRATOR,
             skin: 1.0,
             frames_per_chunk: 50,
             transient: 1.0,
@@ -359,6 +376,13 @@ impl Config {
                 "give either tolerance (the accuracy wanted) or disp_max (the step bound), not \
                  both",
             ));
+        }
+        let mut table = table;
+        if table.contains_key("tolerance") {
+            // The error model is Euler's: a tolerance without an integrator means Euler.
+            table
+                .entry("integrator")
+                .or_insert(toml::Value::String(Integrator::Euler.as_str().into()));
         }
         let mut config = Self::from_table(table)?;
         if let Some(t) = config.tolerance {
@@ -635,6 +659,7 @@ mod tests {
                 dim,
                 phi: 0.5,
                 stress: Some(1.0),
+                integrator: Integrator::Euler,
                 ..Config::default()
             };
             c.set_tolerance(per_step * 2e-3);
@@ -660,6 +685,7 @@ mod tests {
                     dim,
                     phi: 0.5,
                     stress: Some(stress),
+                    integrator: Integrator::Euler,
                     ..Config::default()
                 };
                 c.set_tolerance(1e-3);
@@ -721,6 +747,7 @@ mod tests {
     fn run_toml_records_the_tolerance_and_the_step_it_set() {
         let mut c = Config {
             stress: Some(1.0),
+            integrator: Integrator::Euler,
             ..Config::default()
         };
         c.set_tolerance(3e-3);
@@ -800,6 +827,23 @@ mod tests {
         let scene = Config::from_toml_str("stress = 1\nintegrator = \"midpoint\"\n").unwrap();
         assert_eq!(scene.integrator, Integrator::Midpoint);
         assert!(Config::from_toml_str("stress = 1\nintegrator = \"rk4\"\n").is_err());
+    }
+
+    #[test]
+    fn the_default_is_the_midpoint_step_and_a_tolerance_alone_means_euler() {
+        let scene = Config::from_toml_str("stress = 10\n").unwrap();
+        assert_eq!(
+            (scene.integrator, scene.disp_max),
+            (Integrator::Midpoint, 3e-3)
+        );
+        let asked = Config::from_toml_str("stress = 10\ntolerance = 0.01\n").unwrap();
+        assert_eq!(asked.integrator, Integrator::Euler);
+        asked.validate().unwrap();
+        let both =
+            Config::from_toml_str("stress = 10\ntolerance = 0.01\nintegrator = \"midpoint\"\n")
+                .unwrap();
+        let e = both.validate().unwrap_err().to_string();
+        assert!(e.contains("calibrated for the euler integrator"), "{e}");
     }
 
     #[test]

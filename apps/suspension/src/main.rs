@@ -166,7 +166,7 @@ struct RunArgs {
     /// Normal stiffness k_n (default 1000 σ̃/(6π)).
     #[arg(long)]
     kn: Option<f64>,
-    /// Largest non-affine displacement per step (default 1e-3).
+    /// Largest non-affine displacement per step (default 3e-3, with the midpoint integrator).
     #[arg(long = "disp-max", conflicts_with = "tolerance")]
     disp_max: Option<f64>,
     /// Accuracy wanted instead of a step bound: the relative error of the time-averaged η_r,
@@ -177,8 +177,8 @@ struct RunArgs {
     /// linearised backward Euler, with no spring stability bound on the step).
     #[arg(long = "explicit-springs")]
     explicit_springs: bool,
-    /// Time integrator: euler (first order, default), heun or midpoint (second order, two
-    /// velocity solves per step).
+    /// Time integrator: midpoint (default) or heun, second order with two velocity solves per
+    /// step, or euler (first order; the default with --tolerance, whose model is Euler's).
     #[arg(long, value_enum)]
     integrator: Option<Integrator>,
     /// Frames per chunk file (a checkpoint at each chunk).
@@ -302,6 +302,10 @@ fn build_config(a: &RunArgs) -> Result<Config> {
     }
     // Last, so that the step follows the dimension however the two were given.
     if let Some(t) = c.tolerance {
+        if a.integrator.is_none() {
+            // The error model is Euler's: a tolerance without an integrator means Euler.
+            c.integrator = Integrator::Euler;
+        }
         c.set_tolerance(t);
     }
     c.validate()?;
@@ -330,6 +334,14 @@ fn report(s: &RunSummary, transient: f64) -> Result<ExitCode> {
         s.strain,
         s.wall_seconds
     );
+    if s.rejected_steps > 0 {
+        say!(
+            "  {} two-stage steps rejected and retried shorter (the velocities grew more than \
+             {}-fold within a step)",
+            s.rejected_steps,
+            suspension::sim::REJECT_GROWTH
+        );
+    }
     if s.outcome == RunOutcome::Jammed {
         say!(
             "  eta_r = inf (jammed: the flow stopped at strain {:.4})",

@@ -148,6 +148,9 @@ pub struct RunSummary {
     pub averaged_frames: usize,
     /// Steps taken in total.
     pub steps: u64,
+    /// Two-stage steps rejected and retried shorter in this session (their state grew
+    /// stiff within a step; `Simulation::rejected_steps`), not counted in `steps`.
+    pub rejected_steps: u64,
     /// Strain reached.
     pub strain: f64,
     /// Wall time of the step loop over all sessions up to now (a session killed between
@@ -688,7 +691,11 @@ fn drive<S: Space>(
             rheo.flush().map_err(|e| SimError::io(&rheo_path, e))?;
             done_with(&pb, opts);
             let (steps, strain) = (sim.steps(), sim.strain());
-            return summarize(&config, dir, RunOutcome::Stopped, steps, strain, wall());
+            let s = summarize(&config, dir, RunOutcome::Stopped, steps, strain, wall())?;
+            return Ok(RunSummary {
+                rejected_steps: sim.rejected_steps(),
+                ..s
+            });
         }
     };
     flush(&mut buffer, &mut rheo, frames, &mut chunks)?;
@@ -702,7 +709,11 @@ fn drive<S: Space>(
     if outcome != RunOutcome::Stopped && config.format == crate::config::FrameFormat::Lfdem {
         write_lfdem(dir)?;
     }
-    summarize(&config, dir, outcome, sim.steps(), sim.strain(), final_wall)
+    let s = summarize(&config, dir, outcome, sim.steps(), sim.strain(), final_wall)?;
+    Ok(RunSummary {
+        rejected_steps: sim.rejected_steps(),
+        ..s
+    })
 }
 
 /// `format = "lfdem"`: the finished run's frames also as LF_DEM text files,
@@ -768,6 +779,7 @@ fn summarize(
         frames: rows.len(),
         averaged_frames: late.len(),
         steps,
+        rejected_steps: 0,
         strain,
         wall_seconds,
         mean_shear_rate: mean_rate,

@@ -169,6 +169,14 @@ fn strain_unit() -> Matrix3<f64> {
 /// stage did ([`Simulation::step`]).
 pub const STAGE_SPRING_FRACTION: f64 = 0.5;
 
+/// A two-stage step is rejected and retried shorter when its displacement (largest
+/// non-affine particle displacement, or strain) passes this multiple of `disp_max`: the
+/// velocities grew that much within the step ([`Simulation::step`]). Flowing states stay
+/// near 1.
+pub const REJECT_GROWTH: f64 = 2.0;
+/// Rejections of one step at most; the last try is taken whatever its displacement.
+pub const MAX_REJECTIONS: usize = 20;
+
 /// A two-stage explicit Runge–Kutta scheme: the second stage is evaluated at
 /// `x + c Δt U₀`, the step is `Δt (b₁ U₀ + b₂ U₁)`.
 #[derive(Clone, Copy, Debug)]
@@ -331,6 +339,8 @@ pub struct Simulation<S: Space> {
     /// implicit over (the displacement-limited step of the last state; 0 before the first
     /// step, which is explicit). The step then taken is at most this long.
     spring_dt: f64,
+    /// Two-stage steps rejected and retried shorter ([`Simulation::rejected_steps`]).
+    rejected_steps: u64,
     neighbors: NeighborList,
     solver: Box<dyn ResistanceSolver<S>>,
     pos3: Vec<[f64; 3]>,
@@ -521,6 +531,7 @@ impl<S: Space> Simulation<S> {
             lubrication,
             times: PhaseTimes::default(),
             spring_dt: 0.0,
+            rejected_steps: 0,
             pos3: vec![[0.0; 3]; n],
             radii,
             config,
@@ -991,9 +1002,45 @@ impl<S: Space> Simulation<S> {
                 self.advance(dt, land_on);
                 Ok(())
             }
-            Integrator::Heun => self.two_stage(dt, land_on, Tableau::HEUN),
-            Integrator::Midpoint => self.two_stage(dt, land_on, Tableau::MIDPOINT),
+            Integrator::Heun => self.two_stage_step(dt, land_on, Tableau::HEUN),
+            Integrator::Midpoint => self.two_stage_step(dt, land_on, Tableau::MIDPOINT),
         }
+    }
+
+    /// A two-stage step of at most `dt`, shortened until its displacement stays within
+    /// [`REJECT_GROWTH`] × `disp_max`. The step is chosen from the first stage's
+    /// velocities; where they grow several-fold within it (a state stiffening as it
+    /// shear-jams), the full step taken with the second stage's velocities would overshoot
+    /// and the run blow up. A rejected step restores the start, recomputes it with the
+    /// shorter step and tries again (at most [`MAX_REJECTIONS`] times; counted in
+    /// [`Simulation::rejected_steps`]). Where no step is rejected the result is that of one
+    /// two-stage step.
+    fn two_stage_step(
+        &mut self,
+        mut dt: f64,
+        land_on: Option<f64>,
+        tab: Tableau,
+    ) -> Result<(), SimError> {
+        for _ in 0..MAX_REJECTIONS {
+            match self.two_stage(dt, land_on, tab, true)? {
+                None => return Ok(()),
+                Some(shorter) => {
+                    self.rejected_steps += 1;
+                    if self.config.implicit_springs {
+                        self.spring_dt = shorter;
+                    }
+                    self.compute()?;
+                    dt = shorter.min(self.choose_dt());
+                }
+            }
+        }
+        self.two_stage(dt, land_on, tab, false).map(drop)
+    }
+
+    /// Steps rejected and retried shorter by the two-stage integrators since the start of
+    /// this simulation object (not carried by checkpoints).
+    pub fn rejected_steps(&self) -> u64 {
+        self.rejected_steps
     }
 
     /// Shears to strain `end` (landing there), one [`Simulation::step`] of the configured
@@ -1114,16 +1161,21 @@ impl<S: Space> Simulation<S> {
         self.time += dt;
     }
 
-    /// A two-stage step (see [`Simulation::step`]).
+    /// A two-stage step (see [`Simulation::step`]). With `may_reject`, a step whose
+    /// displacement would pass [`REJECT_GROWTH`] × `disp_max` is not taken: the start is
+    /// restored (positions, orientations, strain, time, stretches; the neighbour list's
+    /// displacements undone) and the shorter step to retry is returned.
     fn two_stage(
         &mut self,
         mut dt: f64,
         land_on: Option<f64>,
         tab: Tableau,
-    ) -> Result<(), SimError> {
+        may_reject: bool,
+    ) -> Result<Option<f64>, SimError> {
         let implicit = self.config.implicit_springs;
         let x0 = self.positions.clone();
         let o0 = self.orientations.clone();
+        let m0 = may_reject.then(|| self.memory.clone());
         let (g0, t0) = (self.strain, self.time);
         let u0 = self.state.velocity.clone();
         let r0 = self.state.rate;
@@ -1170,6 +1222,24 @@ impl<S: Space> Simulation<S> {
         // Corrector: from the start, with the combined rate and velocities.
         let r1 = self.state.rate;
         let rate = tab.b1 * r0 + tab.b2 * r1;
+        if let Some(m0) = m0 {
+            let speed = u0
+                .iter()
+                .zip(&self.state.velocity)
+                .map(|(a, b)| S::norm(a.v * tab.b1 + b.v * tab.b2))
+                .fold(rate.abs(), f64::max);
+            let limit = REJECT_GROWTH * self.config.disp_max;
+            if speed * dt > limit {
+                self.positions = x0;
+                self.orientations = o0;
+                self.memory = m0;
+                self.strain = g0;
+                self.time = t0;
+                self.neighbors
+                    .record(u0.iter().map(|g| S::to3(g.v * -offset)), stage_strain - g0);
+                return Ok(Some(self.config.disp_max / speed));
+            }
+        }
         let mut end_strain = g0 + rate * dt;
         if let Some(target) = land_on {
             // Land exactly: the combined rate differs from the first stage's by O(Δt), so the
@@ -1235,7 +1305,7 @@ impl<S: Space> Simulation<S> {
             self.spring_dt = self.next_spring_dt(dt);
         }
         self.step += 1;
-        Ok(())
+        Ok(None)
     }
 
     /// The frame of the state last computed.

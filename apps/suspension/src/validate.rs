@@ -138,6 +138,10 @@ impl Plan {
             transient: self.transient,
             fidelity: self.fidelity,
             seed: 1,
+            // The scheme the committed grids ran, pinned so that a resumed grid never mixes
+            // two schemes (the default became second order after them).
+            integrator: crate::Integrator::Euler,
+            disp_max: crate::config::EULER_DISP_MAX,
             ..Config::default()
         }
     }

@@ -172,6 +172,8 @@ fn two_stage_steps_relax_a_pressed_pair_by_the_trapezoidal_rule() {
             fidelity: Fidelity::Drag,
             implicit_springs: true,
             integrator,
+            // Steps small enough that z grows through (0, 1] over several steps.
+            disp_max: 1e-3,
             ..Config::default()
         };
         let bx = graph_persistence::PeriodicBox::new_2d(20.0, 20.0).unwrap();
@@ -215,5 +217,39 @@ fn two_stage_steps_relax_a_pressed_pair_by_the_trapezoidal_rule() {
         }
         eprintln!("{integrator}: {steps} steps checked, up to z = {largest:.3}");
         assert!(largest > 1.0, "{integrator}: steps reached z = {largest}");
+    }
+}
+
+#[test]
+fn a_two_stage_step_that_would_overshoot_is_retried_shorter() {
+    // A 2D scene above frictional jamming at high stress (as tests/outcomes.rs): as it jams
+    // the contacts stiffen and the velocities grow several-fold within one step. Taken whole
+    // with the second stage's velocities, a 3·10⁻³ step then overshot and the run blew up
+    // (overlaps of two radii at strain 0.04); rejected and retried shorter, the overlaps stay
+    // those of an Euler run at 10⁻³ (below 2 % of a radius).
+    for integrator in [Integrator::Heun, Integrator::Midpoint] {
+        let c = Config {
+            dim: 2,
+            particles: 40,
+            phi: 0.82,
+            stress: Some(50.0),
+            seed: 1,
+            fidelity: Fidelity::Drag,
+            integrator,
+            disp_max: 3e-3,
+            ..Config::default()
+        };
+        let mut s = Simulation::<Dim2>::new(&c).unwrap();
+        let mut largest: f64 = 0.0;
+        common::steps(&mut s, 1500, |s| {
+            largest = largest.max(s.state().max_overlap())
+        });
+        assert!(largest < 0.03, "{integrator}: overlap {largest} a");
+        assert!(s.rejected_steps() > 0, "{integrator}: no step was rejected");
+        eprintln!(
+            "{integrator}: {} of {} steps rejected, largest overlap {largest:.4} a",
+            s.rejected_steps(),
+            s.steps()
+        );
     }
 }

@@ -319,7 +319,7 @@ fn the_exit_status_says_how_the_run_ended() {
         "--stress",
         "10",
         "--strain",
-        "0.05",
+        "0.15",
         "--transient",
         "0.02",
         "--fidelity",

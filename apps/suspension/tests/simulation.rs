@@ -465,6 +465,8 @@ fn implicit_springs_relax_a_pressed_pair_by_backward_euler_beyond_the_explicit_b
         kn: Some(2000.0),
         fidelity: suspension::Fidelity::Drag,
         implicit_springs: true,
+        // Backward Euler: the springs implicit over the whole step.
+        integrator: suspension::Integrator::Euler,
         ..Config::default()
     };
     let bx = graph_persistence::PeriodicBox::new_2d(20.0, 20.0).unwrap();
@@ -522,7 +524,13 @@ fn implicit_springs_relax_a_pressed_pair_by_backward_euler_beyond_the_explicit_b
 
 #[test]
 fn a_branch_with_the_same_config_follows_its_origin_and_a_softer_one_departs() {
-    let c = cfg(2, 40, 0.75, 5.0);
+    // Euler's short steps: the branch's explicit first spring step departs from the origin's
+    // implicit one by an amount that grows with the step.
+    let c = Config {
+        integrator: suspension::Integrator::Euler,
+        disp_max: 1e-3,
+        ..cfg(2, 40, 0.75, 5.0)
+    };
     let mut a = Simulation::<Dim2>::new(&c).unwrap();
     steps(&mut a, 30, |_| {});
     let mut same = a.branch(&c).unwrap();
