@@ -100,6 +100,38 @@ pub enum FrameFormat {
     Lfdem,
 }
 
+/// How the normal stiffness is chosen when `kn` is not given as a number.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum KnRule {
+    /// `kn_per_stress` × the stress scale (the model's default).
+    #[default]
+    Stress,
+    /// `kn = "auto"`: the default times [`KN_AUTO_FACTOR`] of the dimension, the factor that
+    /// holds the overlap targets (largest overlap ≤ [`OVERLAP_TARGET_MAX`] a, mean ≤
+    /// [`OVERLAP_TARGET_MEAN`] a) where the default missed them most.
+    Auto,
+}
+
+impl KnRule {
+    fn is_default(&self) -> bool {
+        *self == KnRule::Stress
+    }
+}
+
+/// The largest overlap the model aims at, in radii.
+pub const OVERLAP_TARGET_MAX: f64 = 0.05;
+/// The mean overlap the model aims at, in radii.
+pub const OVERLAP_TARGET_MEAN: f64 = 0.01;
+
+/// `kn = "auto"`: the factor on the default stiffness, 2D and 3D. Overlaps scale as force
+/// over stiffness, and under stress control the forces are set by σ̃, so the factor is the
+/// worst miss of the default: the largest overlap over the 4-strain flow-curve grid
+/// (apps/suspension/docs/validate-full), 0.072 a in 2D and 0.106 a in 3D, over the 0.05 a
+/// target, rounded up (the mean overlaps, at most 0.0099 a and 0.0136 a, ask for less). The
+/// extremes table (apps/suspension/docs/validate-extremes) measures what it does.
+pub const KN_AUTO_FACTOR: [f64; 2] = [1.5, 2.2];
+
 /// How the shear is driven.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Control {
@@ -154,6 +186,11 @@ pub struct Config {
     pub kn: Option<f64>,
     /// k_n per unit stress scale when `kn` is unset (default 1000/(6π)).
     pub kn_per_stress: f64,
+    /// How k_n is chosen when `kn` is unset: `stress` (default) or `auto` (scene files say
+    /// `kn = "auto"`, the command line `--kn auto`; see [`KnRule::Auto`]). `run.toml` writes
+    /// the rule and the k_n it chose.
+    #[serde(skip_serializing_if = "KnRule::is_default")]
+    pub kn_rule: KnRule,
     /// k_t / k_n (default 1/2).
     pub kt_ratio: f64,
     /// Contact relaxation time t_r: normal dashpot `4 k_n t_r`; negative: frozen lubrication
@@ -242,6 +279,7 @@ impl Default for Config {
             friction_bound: FrictionBound::FnMinusF0,
             kn: None,
             kn_per_stress: 1000.0 / (6.0 * PI),
+            kn_rule: KnRule::Stress,
             kt_ratio: 0.5,
             relaxation_time: 1e-3,
             tangential_dashpot: true,
@@ -405,6 +443,17 @@ impl Config {
 
     fn from_table(mut table: toml::Table) -> Result<Config, SimError> {
         table.remove("version");
+        // `kn = "auto"` is the rule, not a stiffness.
+        if let Some(toml::Value::String(rule)) = table.get("kn") {
+            if rule != "auto" {
+                return Err(bad(
+                    "kn",
+                    format!("must be a positive number or \"auto\", got \"{rule}\""),
+                ));
+            }
+            table.remove("kn");
+            table.insert("kn_rule".into(), toml::Value::String("auto".into()));
+        }
         toml::Value::Table(table)
             .try_into()
             .map_err(|e: toml::de::Error| SimError::Toml {
@@ -432,7 +481,16 @@ impl Config {
 
     /// The normal stiffness that runs.
     pub fn kn_value(&self) -> f64 {
-        self.kn.unwrap_or(self.kn_per_stress * self.stress_scale())
+        self.kn.unwrap_or_else(|| self.kn_of_rule())
+    }
+
+    /// The normal stiffness `kn_rule` chooses (what runs when `kn` is unset).
+    pub fn kn_of_rule(&self) -> f64 {
+        let factor = match self.kn_rule {
+            KnRule::Stress => 1.0,
+            KnRule::Auto => KN_AUTO_FACTOR[usize::from(self.dim == 3)],
+        };
+        factor * self.kn_per_stress * self.stress_scale()
     }
 
     /// Checks every key; the error names the key and what would be right.
@@ -491,6 +549,17 @@ impl Config {
         }
         if let Some(k) = self.kn {
             positive("kn", k)?;
+            // A resolved `run.toml` has both; anything else asks for two stiffnesses.
+            let rule = self.kn_of_rule();
+            if self.kn_rule == KnRule::Auto && (k - rule).abs() > 1e-9 * rule {
+                return Err(bad(
+                    "kn",
+                    format!(
+                        "{k} is given with kn_rule = \"auto\", which chooses {rule}: give \
+                         either a stiffness or the rule, not both"
+                    ),
+                ));
+            }
         }
         positive("kn_per_stress", self.kn_per_stress)?;
         if !(self.kt_ratio.is_finite() && self.kt_ratio >= 0.0) {
@@ -850,6 +919,37 @@ mod tests {
             ..Config::default()
         };
         assert!(c.validate().is_err());
+    }
+
+    #[test]
+    fn kn_auto_multiplies_the_default_by_the_factor_of_the_dimension_and_round_trips() {
+        for (dim, factor) in [(2, KN_AUTO_FACTOR[0]), (3, KN_AUTO_FACTOR[1])] {
+            let text = format!("dim = {dim}\nphi = 0.5\nstress = 10\nkn = \"auto\"\n");
+            let c = Config::from_toml_str(&text).unwrap();
+            assert_eq!(c.kn_rule, KnRule::Auto);
+            c.validate().unwrap();
+            let default = Config {
+                kn_rule: KnRule::Stress,
+                ..c.clone()
+            };
+            assert!(
+                (c.kn_value() - factor * default.kn_value()).abs() < 1e-9,
+                "{dim}D"
+            );
+            assert!(factor > 1.0);
+            let resolved = c.resolved();
+            let back = Config::from_run_toml(&resolved.to_run_toml().unwrap()).unwrap();
+            assert_eq!(back, resolved);
+            back.validate().unwrap();
+            // A stiffness of its own beside the rule is refused.
+            let both = Config { kn: Some(1.0), ..c };
+            let e = both.validate().unwrap_err().to_string();
+            assert!(e.contains("kn") && e.contains("not both"), "{e}");
+        }
+        let e = Config::from_toml_str("stress = 1\nkn = \"stiff\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("auto"), "{e}");
     }
 
     #[test]

@@ -57,6 +57,7 @@
 pub mod config;
 pub mod contact;
 pub mod error;
+pub mod extremes;
 pub mod frame;
 pub mod frames_io;
 pub mod geometry;
@@ -74,7 +75,7 @@ pub mod sparse_hydro;
 pub mod sparse_solve;
 pub mod validate;
 
-pub use config::{Config, Control, Fidelity, FrameFormat, FrictionBound, Integrator};
+pub use config::{Config, Control, Fidelity, FrameFormat, FrictionBound, Integrator, KnRule};
 pub use error::SimError;
 pub use frame::{Frame, Interaction, InteractionKind};
 pub use run::{

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use suspension::sparse_hydro::SolverMethod;
 use suspension::{
-    Config, Fidelity, FrameFormat, FrictionBound, Integrator, RunOutcome, RunSummary,
+    Config, Fidelity, FrameFormat, FrictionBound, Integrator, KnRule, RunOutcome, RunSummary,
 };
 
 /// Prints a line to stdout, ignoring a closed pipe (`suspension run … | head -1`): the
@@ -69,6 +69,16 @@ enum Command {
         /// with PASS/FAIL (many hours).
         #[arg(long)]
         quick: bool,
+        /// The extremes table instead of a flow-curve grid: σ̃ 0.01–1000, φ beyond jamming,
+        /// δ = 1e-4, the largest tolerance, N = 2 (refused) to 8000, each in 2D and 3D at
+        /// `full`, with outcome, force balance, overlaps and cost per row (extremes.csv,
+        /// extremes.md; ~30 min on one core). A refused or failed row is a row, not an error.
+        #[arg(long, conflicts_with_all = ["quick", "strain", "fidelity"])]
+        extremes: bool,
+        /// With --extremes: only these rows, a comma-separated list of names (`stress-100`,
+        /// both dimensions) or ids (`stress-100-3d`).
+        #[arg(long, requires = "extremes", value_name = "ROWS")]
+        only: Option<String>,
         /// Strain per state point (overrides the variant's).
         #[arg(long)]
         strain: Option<f64>,
@@ -163,9 +173,14 @@ struct RunArgs {
     /// Coulomb bound: fn-minus-f0 (|f_t| ≤ μ(f_n − F0), default) or fn (|f_t| ≤ μ f_n).
     #[arg(long = "friction-bound", value_parser = ["fn-minus-f0", "fn"])]
     friction_bound: Option<String>,
-    /// Normal stiffness k_n (default 1000 σ̃/(6π)).
+    /// Normal stiffness k_n (default 1000 σ̃/(6π)), or `auto`: the default times 1.5 (2D) or
+    /// 2.2 (3D), which holds the 5 % / 1 % overlap targets (README, "Stiffness").
+    #[arg(long, value_parser = parse_kn)]
+    kn: Option<Kn>,
+    /// Lubrication regularisation δ, in reduced gap (default 1e-3): the squeeze resistance
+    /// goes as 1/(ξ + δ), and δ sets the contact dashpots.
     #[arg(long)]
-    kn: Option<f64>,
+    delta: Option<f64>,
     /// Largest non-affine displacement per step (default 1e-3).
     #[arg(long = "disp-max", conflicts_with = "tolerance")]
     disp_max: Option<f64>,
@@ -207,6 +222,22 @@ struct RunArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+}
+
+/// `--kn`: a stiffness or the `auto` rule.
+#[derive(Clone, Copy, Debug)]
+enum Kn {
+    Value(f64),
+    Auto,
+}
+
+fn parse_kn(text: &str) -> Result<Kn, String> {
+    if text == "auto" {
+        return Ok(Kn::Auto);
+    }
+    text.parse::<f64>()
+        .map(Kn::Value)
+        .map_err(|_| format!("`{text}` is neither a number nor `auto`"))
 }
 
 fn build_config(a: &RunArgs) -> Result<Config> {
@@ -266,8 +297,19 @@ fn build_config(a: &RunArgs) -> Result<Config> {
             FrictionBound::FnMinusF0
         };
     }
-    if let Some(v) = a.kn {
-        c.kn = Some(v);
+    match a.kn {
+        Some(Kn::Value(v)) => {
+            c.kn = Some(v);
+            c.kn_rule = KnRule::Stress;
+        }
+        Some(Kn::Auto) => {
+            c.kn = None;
+            c.kn_rule = KnRule::Auto;
+        }
+        None => {}
+    }
+    if let Some(v) = a.delta {
+        c.delta = v;
     }
     if let Some(v) = a.disp_max {
         c.disp_max = v;
@@ -393,8 +435,10 @@ fn resume_dir(dir: &Path, opts: &suspension::RunOptions) -> Result<(RunSummary, 
     Ok((summary, transient))
 }
 
+#[allow(clippy::too_many_arguments)]
 fn validate(
     quick: bool,
+    extremes: Option<Option<&str>>,
     strain: Option<f64>,
     fidelity: Option<Fidelity>,
     jobs: usize,
@@ -403,7 +447,19 @@ fn validate(
     out: &Path,
 ) -> Result<()> {
     use suspension::validate::{read_record, report_finished, validate, Plan};
-    let mut plan = if quick { Plan::quick() } else { Plan::full() };
+    let mut plan = match extremes {
+        Some(only) => {
+            let all = Plan::extremes();
+            match only {
+                Some(list) => all
+                    .select(list)
+                    .map_err(|e| anyhow::anyhow!("--only: {e}"))?,
+                None => all,
+            }
+        }
+        None if quick => Plan::quick(),
+        None => Plan::full(),
+    };
     if let Some(s) = strain {
         anyhow::ensure!(
             s.is_finite() && s > 0.0,
@@ -443,7 +499,9 @@ fn validate(
     } else {
         validate(&plan, out, &command, jobs, &record, true, &mut |r| {
             done += 1;
-            let eta = if r.measured.jammed {
+            let eta = if let Some(refusal) = &r.measured.refusal {
+                format!("{} ({})", r.measured.outcome(), refusal.message)
+            } else if r.measured.jammed {
                 format!("inf (jammed at strain {:.4})", r.measured.strain)
             } else {
                 format!("{:.3}", r.measured.viscosity)
@@ -474,7 +532,12 @@ fn validate(
             }
         );
     }
-    say!("  report in {}", out.join("validate.md").display());
+    let report = if plan.extremes {
+        "extremes.md"
+    } else {
+        "validate.md"
+    };
+    say!("  report in {}", out.join(report).display());
     Ok(())
 }
 
@@ -503,6 +566,8 @@ fn run_cli(cli: Cli) -> Result<ExitCode> {
     let (summary, transient) = match cli.command {
         Command::Validate {
             quick,
+            extremes,
+            only,
             strain,
             fidelity,
             out,
@@ -512,6 +577,7 @@ fn run_cli(cli: Cli) -> Result<ExitCode> {
         } => {
             validate(
                 quick,
+                extremes.then_some(only.as_deref()),
                 strain,
                 fidelity,
                 jobs,

@@ -430,6 +430,47 @@ fn resume_dim<S: Space>(
     drive(sim, dir, session, opts)
 }
 
+/// The force and torque balance of the state a run's last checkpoint holds (for a finished
+/// or jammed run, its last frame): the state is evaluated again from the checkpoint (one
+/// velocity solve, as a resumed run's first) and measured by
+/// [`Simulation::balance_residual_per_particle`]. `None` without a checkpoint.
+pub fn checkpoint_balance(dir: &Path) -> Result<Option<f64>, SimError> {
+    let (config, _) = read_run_toml(dir)?;
+    match config.dim {
+        2 => checkpoint_balance_dim::<Dim2>(&config, dir),
+        _ => checkpoint_balance_dim::<Dim3>(&config, dir),
+    }
+}
+
+fn checkpoint_balance_dim<S: Space>(config: &Config, dir: &Path) -> Result<Option<f64>, SimError> {
+    let Some(ck) = Checkpoint::<S>::load(dir)? else {
+        return Ok(None);
+    };
+    let box0 = match S::DIM {
+        2 => graph_persistence::PeriodicBox::new_2d(ck.box_lengths[0], ck.box_lengths[1])?,
+        _ => graph_persistence::PeriodicBox::new_3d(
+            ck.box_lengths[0],
+            ck.box_lengths[1],
+            ck.box_lengths[2],
+        )?,
+    };
+    let mut sim = Simulation::<S>::from_parts(
+        config,
+        ck.radii,
+        ck.positions,
+        Some(ck.orientations),
+        box0,
+        ck.strain,
+        ck.time,
+        ck.step,
+        ck.memory,
+    )?;
+    sim.set_guesses(ck.q0, ck.q1);
+    sim.set_spring_dt(ck.spring_dt);
+    sim.compute()?;
+    Ok(Some(sim.balance_residual_per_particle()))
+}
+
 /// Where the run in `dir` stands (reads `run.toml` and the checkpoint only).
 pub fn run_status(dir: &Path) -> Result<RunStatus, SimError> {
     if !dir.join(RUN_TOML).exists() {

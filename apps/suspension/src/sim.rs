@@ -1324,6 +1324,22 @@ impl<S: Space> Simulation<S> {
         }
     }
 
+    /// The balance residual per particle relative to the typical applied force: the largest
+    /// `|Σ forces and torques|` over particles divided by the root-mean-square applied one
+    /// (the right-hand side of the solve, `F_C + γ̇ F_E`, per particle), each pair force
+    /// recomputed pairwise. 0 when nothing is applied and nothing is out of balance.
+    pub fn balance_residual_per_particle(&self) -> f64 {
+        let (total, applied) = self.balance_totals();
+        let worst = total.iter().map(|g| g.dot(g).sqrt()).fold(0.0, f64::max);
+        let n = applied.len().max(1) as f64;
+        let typical = (applied.iter().map(|g| g.dot(g)).sum::<f64>() / n).sqrt();
+        if typical == 0.0 {
+            worst
+        } else {
+            worst / typical
+        }
+    }
+
     /// `(total force per particle, applied part of it)`.
     fn balance_totals(&self) -> (Vec<Gen<S>>, Vec<Gen<S>>) {
         let st = &self.state;

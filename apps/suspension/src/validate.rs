@@ -39,6 +39,27 @@ pub struct Point {
     pub phi: f64,
     /// Imposed stress σ̃.
     pub stress: f64,
+    /// What a row of the extremes table changes besides the state point (the default for
+    /// the points of a flow-curve grid).
+    pub scene: Scene,
+}
+
+/// The settings a row of the extremes table ([`Plan::extremes`]) pushes to an extreme, each
+/// unset one the plan's. A flow-curve grid's points have the default (no name, nothing set).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Scene {
+    /// The row's name (what it tests; empty on a flow-curve grid); with the dimension, its
+    /// id and run folder, `NAME-2d` / `NAME-3d`.
+    pub name: &'static str,
+    /// End strain of the row (the plan's when unset); its frames come every tenth of it and
+    /// its averages are over its second half.
+    pub strain: Option<f64>,
+    /// Lubrication regularisation δ (config key `delta`).
+    pub delta: Option<f64>,
+    /// The relative η_r error asked for (config key `tolerance`, which sets `disp_max`).
+    pub tolerance: Option<f64>,
+    /// `kn = "auto"`: the normal stiffness of the overlap rule ([`crate::config::KnRule`]).
+    pub kn_auto: bool,
 }
 
 /// What to run.
@@ -54,6 +75,10 @@ pub struct Plan {
     pub transient: f64,
     /// Fidelity of every run.
     pub fidelity: Fidelity,
+    /// The extremes table ([`Plan::extremes`]): every point is a row of its own, a row the
+    /// simulator refuses (or that fails) is a row with its message instead of an error, and
+    /// the reports are `extremes.csv` and `extremes.md`.
+    pub extremes: bool,
 }
 
 impl Plan {
@@ -68,11 +93,13 @@ impl Plan {
                     particles: 500,
                     phi,
                     stress,
+                    scene: Scene::default(),
                 });
             }
         }
         Plan {
             quick: true,
+            extremes: false,
             points,
             strain: 1.5,
             transient: 0.5,
@@ -112,12 +139,14 @@ impl Plan {
                         particles,
                         phi,
                         stress,
+                        scene: Scene::default(),
                     });
                 }
             }
         }
         Plan {
             quick: false,
+            extremes: false,
             points,
             strain: 4.0,
             transient: 1.0,
@@ -127,7 +156,7 @@ impl Plan {
 
     /// The simulator configuration of a point.
     pub fn config(&self, p: &Point) -> Config {
-        Config {
+        let mut c = Config {
             dim: p.dim,
             particles: p.particles,
             phi: p.phi,
@@ -139,12 +168,31 @@ impl Plan {
             fidelity: self.fidelity,
             seed: 1,
             ..Config::default()
+        };
+        let scene = &p.scene;
+        if let Some(strain) = scene.strain {
+            c.strain = strain;
+            c.frame_every = strain / 10.0;
+            c.transient = strain / 2.0;
         }
+        if let Some(delta) = scene.delta {
+            c.delta = delta;
+        }
+        if scene.kn_auto {
+            c.kn_rule = crate::config::KnRule::Auto;
+        }
+        if let Some(t) = scene.tolerance {
+            c.set_tolerance(t);
+        }
+        c
     }
 }
 
 /// The run directory of a point.
 pub fn point_dir(out: &Path, p: &Point) -> PathBuf {
+    if !p.scene.name.is_empty() {
+        return out.join("runs").join(crate::extremes::row_id(p));
+    }
     out.join("runs").join(format!(
         "{}d-n{}-phi{}-s{}",
         p.dim, p.particles, p.phi, p.stress
@@ -175,6 +223,36 @@ pub struct Measured {
     /// The run jammed at `strain` (η_r infinite, ⟨γ̇⟩ 0): a result, not a failure, but no
     /// point of a flow curve.
     pub jammed: bool,
+    /// The run was refused, or failed, with this message (extremes table only: a grid stops
+    /// on the error); the numbers are then NaN.
+    pub refusal: Option<Refusal>,
+    /// Force and torque balance of the last frame ([`crate::run::checkpoint_balance`];
+    /// measured for the extremes table only, NaN otherwise).
+    pub balance: f64,
+    /// Normal stiffness k_n that ran.
+    pub kn: f64,
+}
+
+/// Why a row of the extremes table has no run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Refusal {
+    /// False: refused before anything was written (the configuration, the box, the initial
+    /// packing); true: the run started and failed (unstable, a solve that failed).
+    pub started: bool,
+    /// The simulator's message, on one line.
+    pub message: String,
+}
+
+impl Measured {
+    /// The outcome's name: `finished`, `jammed`, `refused` or `failed`.
+    pub fn outcome(&self) -> &'static str {
+        match &self.refusal {
+            Some(Refusal { started: false, .. }) => "refused",
+            Some(Refusal { started: true, .. }) => "failed",
+            None if self.jammed => "jammed",
+            None => "finished",
+        }
+    }
 }
 
 impl From<&RunSummary> for Measured {
@@ -190,6 +268,9 @@ impl From<&RunSummary> for Measured {
             strain: m.strain,
             wall_seconds: m.wall_seconds,
             jammed: m.outcome == RunOutcome::Jammed,
+            refusal: None,
+            balance: f64::NAN,
+            kn: m.kn,
         }
     }
 }
@@ -228,13 +309,33 @@ pub fn run_point(
 ) -> Result<PointResult, SimError> {
     let dir = point_dir(out, p);
     let config = plan.config(p);
-    let summary = match run_status(&dir)? {
-        RunStatus::Absent => run_with(&config, &dir, opts)?,
-        _ => resume_with(&dir, opts)?,
+    let summary = match run_status(&dir) {
+        Ok(RunStatus::Absent) => run_with(&config, &dir, opts),
+        Ok(_) => resume_with(&dir, opts),
+        Err(e) => Err(e),
+    };
+    let measured = match summary {
+        Ok(summary) => {
+            let mut m = Measured::from(&summary);
+            if plan.extremes {
+                m.balance = crate::run::checkpoint_balance(&dir)?.unwrap_or(f64::NAN);
+            }
+            m
+        }
+        // A row of the extremes table that the simulator refuses or that fails is a result:
+        // the table records the message and goes on. Trouble with the files is no row's.
+        Err(e) if plan.extremes && crate::extremes::is_the_scenes(&e) => Measured {
+            refusal: Some(Refusal {
+                started: dir.join(crate::output::RUN_TOML).exists(),
+                message: crate::error::one_line(&e),
+            }),
+            ..Measured::nan(config.kn_value())
+        },
+        Err(e) => return Err(e),
     };
     Ok(PointResult {
         point: *p,
-        measured: Measured::from(&summary),
+        measured,
         origin: Origin::Run(dir),
     })
 }
@@ -247,6 +348,9 @@ pub fn run_point(
 /// the `outcome` column existed read as all finished. The record cannot tell which model
 /// wrote it: start a grid over, without its record, when the model changes.
 pub fn read_record(plan: &Plan, path: &Path) -> Result<Vec<PointResult>, SimError> {
+    if plan.extremes {
+        return crate::extremes::read_record(plan, path);
+    }
     let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
     let bad = |line: usize, message: String| SimError::Record {
         path: path.display().to_string(),
@@ -316,6 +420,7 @@ pub fn read_record(plan: &Plan, path: &Path) -> Result<Vec<PointResult>, SimErro
             particles: int(1)? as usize,
             phi: num(2)?,
             stress: num(3)?,
+            scene: Scene::default(),
         };
         if !plan.points.contains(&point) {
             return Err(bad(
@@ -350,6 +455,7 @@ pub fn read_record(plan: &Plan, path: &Path) -> Result<Vec<PointResult>, SimErro
             strain: num(11)?,
             wall_seconds: num(12)?,
             jammed,
+            ..Measured::nan(f64::NAN)
         };
         if jammed {
             if measured.viscosity != f64::INFINITY {
@@ -968,6 +1074,10 @@ fn write_reports(
     command: &str,
     results: &[PointResult],
 ) -> Result<Vec<Check>, SimError> {
+    if plan.extremes {
+        crate::extremes::write_reports(plan, out, command, results)?;
+        return Ok(Vec::new());
+    }
     // Grid order (dimension, φ, σ̃), whatever order the points ran in.
     let mut sorted = results.to_vec();
     sorted.sort_by(|a, b| {
@@ -1000,6 +1110,7 @@ mod tests {
                 particles: 10,
                 phi,
                 stress,
+                scene: Scene::default(),
             },
             measured: Measured {
                 shear_rate: rate,

@@ -6,7 +6,7 @@
 use std::fs;
 use suspension::run::{run_status, run_with, RunOptions, RunStatus};
 use suspension::validate::{
-    point_dir, read_record, report_finished, validate, Origin, Plan, Point,
+    point_dir, read_record, report_finished, validate, Origin, Plan, Point, Scene,
 };
 use suspension::Fidelity;
 
@@ -18,10 +18,12 @@ fn tiny_plan() -> Plan {
             particles: 30,
             phi: 0.7,
             stress,
+            scene: Scene::default(),
         })
         .collect();
     Plan {
         quick: true,
+        extremes: false,
         points,
         strain: 0.05,
         transient: 0.01,
@@ -88,6 +90,7 @@ fn a_partial_grid_reports_what_it_has_and_decides_nothing_on_a_cut_curve() {
                 particles: 30,
                 phi,
                 stress,
+                scene: Scene::default(),
             })
         })
         .collect();
@@ -342,6 +345,7 @@ fn a_point_that_jams_is_reported_as_jammed_and_carried_in_the_record() {
         particles: 40,
         phi,
         stress,
+        scene: Scene::default(),
     };
     let (jam, flow) = (point(0.82, 50.0), point(0.7, 1.0));
     let plan = Plan {
