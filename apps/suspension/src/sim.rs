@@ -169,6 +169,14 @@ fn strain_unit() -> Matrix3<f64> {
 /// stage did ([`Simulation::step`]).
 pub const STAGE_SPRING_FRACTION: f64 = 0.5;
 
+/// The longest step over which the springs are made implicit, in units of the fastest
+/// contact relaxation time `1 / relax_rate` ([`StepState::relax_rate`]): the springs' dashpots
+/// `k ā Δt` then stay within 10⁶ of the contacts' own resistance, where the factorisation of
+/// the resistance matrix holds. Flowing runs take steps 10⁵–10⁸ times shorter than this
+/// (σ̃ = 10: `Δt` ≈ 10⁻² against `10⁶ / relax_rate` ≈ 5·10³), so only a jammed state, whose
+/// step the displacement bound would let grow without end, meets it.
+pub const SPRING_DT_MAX_RELAXATIONS: f64 = 1e6;
+
 /// A two-stage explicit Runge–Kutta scheme: the second stage is evaluated at
 /// `x + c Δt U₀`, the step is `Δt (b₁ U₀ + b₂ U₁)`.
 #[derive(Clone, Copy, Debug)]
@@ -1071,10 +1079,17 @@ impl<S: Space> Simulation<S> {
     /// step of the state last computed (`dt` when nothing moves).
     fn next_spring_dt(&self, dt: f64) -> f64 {
         let next = self.displacement_dt();
-        if next.is_finite() {
-            next
+        let next = if next.is_finite() { next } else { dt };
+        // A jammed state barely moves, so the displacement bound lets the step grow without
+        // end (10¹³ measured), and with it each spring's dashpot `k ā Δt`, until the
+        // resistance matrix is singular to round-off and its factorisation fails before the
+        // jamming test's block closes (2D N = 256, φ_A = 0.82, σ̃ = 100 did; the extremes
+        // table). Past a few relaxation times the implicit spring is relaxed anyway.
+        let rate = self.state.relax_rate;
+        if rate > 0.0 {
+            next.min(SPRING_DT_MAX_RELAXATIONS / rate)
         } else {
-            dt
+            next
         }
     }
 

@@ -80,6 +80,25 @@ fn a_shear_jammed_run_ends_jammed_and_a_resume_does_not_restart_it() {
     fs::remove_dir_all(&d).unwrap();
 }
 
+/// Found by the extremes table: at `full` fidelity, with its Cholesky solve, a jamming state's
+/// step grew without bound (the displacement bound of a state that barely moves), and with
+/// it the implicit springs' dashpots, until the factorisation failed on a non-positive pivot
+/// before the jamming test's block of 1000 steps closed. The step over which the springs are
+/// implicit is now capped at 10⁶ relaxation times, and the run ends `jammed`.
+#[test]
+fn a_jamming_run_at_full_fidelity_ends_jammed_not_in_a_failed_factorisation() {
+    let d = tmp("jammed-full");
+    let c = Config {
+        fidelity: suspension::Fidelity::Full,
+        stress: Some(100.0),
+        ..jamming()
+    };
+    let s = suspension::run(&c, &d, false).unwrap();
+    assert_eq!(s.outcome, RunOutcome::Jammed, "{s:?}");
+    assert!(s.strain > 0.0 && s.strain < 0.5, "jammed at {}", s.strain);
+    fs::remove_dir_all(&d).unwrap();
+}
+
 #[test]
 fn without_the_jamming_test_the_same_scene_only_stops_at_a_guard() {
     // What ends the run above is the test, not the scene: with it off the run steps on at
