@@ -12,7 +12,7 @@
 //! OUT/extremes.md    the table, what each row tests, the command that produced it
 //! ```
 
-use crate::config::{disp_max_for_tolerance, TOLERANCE_RANGE};
+use crate::config::TOLERANCE_RANGE;
 use crate::error::SimError;
 use crate::output::write_atomic;
 use crate::validate::{Measured, Origin, Plan, Point, PointResult, Refusal, Scene};
@@ -65,31 +65,31 @@ fn rows() -> Vec<Row> {
             "reference",
             "the base scene every other row changes one thing of: defaults, σ̃ = 10",
             BASE_STRESS,
-            0.25,
+            0.5,
         ),
         row(
             "stress-0.01",
             "σ̃ = 0.01: almost no friction, lubrication-dominated, soft springs (k_n ∝ σ̃)",
             0.01,
-            0.25,
+            0.5,
         ),
         row(
             "stress-0.1",
             "σ̃ = 0.1: the flow-curve grid's lowest stress",
             0.1,
-            0.25,
+            0.5,
         ),
         row(
             "stress-100",
             "σ̃ = 100: twice the grid's highest stress, frictional",
             100.0,
-            0.25,
+            0.5,
         ),
         row(
             "stress-1000",
             "σ̃ = 1000: stiff springs (k_n ∝ σ̃), fast flow",
             1000.0,
-            0.25,
+            0.5,
         ),
         Row {
             jammed_phi: true,
@@ -107,7 +107,7 @@ fn rows() -> Vec<Row> {
                 "lubrication regularisation δ = 1e-4 (default 1e-3): 10× stiffer \
                  squeeze resistance at contact",
                 BASE_STRESS,
-                0.25,
+                0.5,
             )
         },
         Row {
@@ -117,7 +117,7 @@ fn rows() -> Vec<Row> {
                 "the largest `--tolerance` accepted (2e-2): the largest step the error \
                  model allows",
                 BASE_STRESS,
-                0.25,
+                0.5,
             )
         },
         Row {
@@ -126,7 +126,7 @@ fn rows() -> Vec<Row> {
                 "kn-auto",
                 "`kn = \"auto\"`: k_n × 1.5 (2D) / × 2.2 (3D) to hold the overlap targets",
                 BASE_STRESS,
-                0.25,
+                0.5,
             )
         },
         Row {
@@ -135,7 +135,7 @@ fn rows() -> Vec<Row> {
                 "n2",
                 "N = 2: a box too small for the contact range, to be refused",
                 BASE_STRESS,
-                0.25,
+                0.5,
             )
         },
         Row {
@@ -166,8 +166,8 @@ pub fn tests(name: &str) -> &'static str {
 impl Plan {
     /// The extremes table: every scene of the list in 2D and 3D, `full` fidelity, seed 1.
     /// 2D rows run at φ_A = 0.78 and 3D ones at φ = 0.56 (the jamming row beyond φ_J^μ), N =
-    /// 256 and σ̃ = 10 unless the row tests them; each row runs 0.25 strain units (the
-    /// jamming row at most 0.5, N = 8000 only 0.02) and averages the second half.
+    /// 256 and σ̃ = 10 unless the row tests them; each row runs 0.5 strain units (the
+    /// jamming row at most that, N = 8000 only 0.02) and averages the second half.
     pub fn extremes() -> Plan {
         let mut points = Vec::new();
         for r in rows() {
@@ -196,8 +196,8 @@ impl Plan {
             quick: false,
             extremes: true,
             points,
-            strain: 0.25,
-            transient: 0.125,
+            strain: 0.5,
+            transient: 0.25,
             fidelity: crate::config::Fidelity::Full,
         }
     }
@@ -394,7 +394,7 @@ fn markdown(plan: &Plan, results: &[PointResult], command: &str) -> String {
         };
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} |",
             p.scene.name,
             p.dim,
             p.particles,
@@ -416,7 +416,7 @@ fn markdown(plan: &Plan, results: &[PointResult], command: &str) -> String {
             } else {
                 format!("{:.0}", m.steps as f64 / m.strain.max(1e-300))
             },
-            format!("{:.1}", m.wall_seconds),
+            m.wall_seconds,
         );
     }
     let refused: Vec<&PointResult> = results
@@ -587,9 +587,4 @@ pub fn read_record(plan: &Plan, path: &Path) -> Result<Vec<PointResult>, SimErro
         });
     }
     Ok(out)
-}
-
-/// The step bound the largest tolerance sets at stress `stress` in `dim` (for the README).
-pub fn largest_tolerance_step(dim: usize, stress: f64) -> f64 {
-    disp_max_for_tolerance(dim, stress, TOLERANCE_RANGE.1)
 }
