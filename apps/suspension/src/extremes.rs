@@ -283,7 +283,7 @@ impl Measured {
             wall_seconds: 0.0,
             jammed: false,
             refusal: None,
-            balance: f64::NAN,
+            balance: None,
             kn,
         }
     }
@@ -330,7 +330,7 @@ fn csv(plan: &Plan, results: &[PointResult]) -> String {
             m.kn,
             m.outcome(),
             m.strain,
-            m.balance,
+            m.balance.unwrap_or(f64::NAN),
             m.mean_overlap,
             m.max_overlap,
             m.viscosity,
@@ -402,11 +402,7 @@ fn markdown(plan: &Plan, results: &[PointResult], command: &str) -> String {
             p.stress,
             strain,
             outcome,
-            if m.balance.is_nan() {
-                "–".into()
-            } else {
-                format!("{:.1e}", m.balance)
-            },
+            m.balance.map_or("–".into(), |b| format!("{b:.1e}")),
             sig(m.mean_overlap, 4),
             sig(m.max_overlap, 3),
             sig(m.viscosity, 1),
@@ -545,7 +541,7 @@ pub fn read_record(plan: &Plan, path: &Path) -> Result<Vec<PointResult>, SimErro
             steps: int("steps")?,
             strain: num("strain")?,
             wall_seconds: num("wall_seconds")?,
-            balance: num("balance_residual")?,
+            balance: Some(num("balance_residual")?).filter(|b| !b.is_nan()),
             kn: num("kn")?,
             ..Measured::nan(f64::NAN)
         };

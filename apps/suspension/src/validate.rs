@@ -227,8 +227,8 @@ pub struct Measured {
     /// on the error); the numbers are then NaN.
     pub refusal: Option<Refusal>,
     /// Force and torque balance of the last frame ([`crate::run::checkpoint_balance`];
-    /// measured for the extremes table only, NaN otherwise).
-    pub balance: f64,
+    /// measured for the extremes table only).
+    pub balance: Option<f64>,
     /// Normal stiffness k_n that ran.
     pub kn: f64,
 }
@@ -269,7 +269,7 @@ impl From<&RunSummary> for Measured {
             wall_seconds: m.wall_seconds,
             jammed: m.outcome == RunOutcome::Jammed,
             refusal: None,
-            balance: f64::NAN,
+            balance: None,
             kn: m.kn,
         }
     }
@@ -318,7 +318,7 @@ pub fn run_point(
         Ok(summary) => {
             let mut m = Measured::from(&summary);
             if plan.extremes {
-                m.balance = crate::run::checkpoint_balance(&dir)?.unwrap_or(f64::NAN);
+                m.balance = crate::run::checkpoint_balance(&dir)?;
             }
             m
         }

@@ -123,10 +123,11 @@ fn a_refused_row_is_a_row_with_its_message_and_the_table_goes_on() {
     let ran = &results[1].measured;
     assert_eq!(ran.outcome(), "finished");
     assert!(
-        ran.balance.is_finite() && ran.balance >= 0.0,
-        "{}",
+        ran.balance.is_some_and(|b| b.is_finite() && b >= 0.0),
+        "{:?}",
         ran.balance
     );
+    assert_eq!(results[0].measured.balance, None);
     assert!(ran.steps > 0 && (ran.strain - 0.02).abs() < 1e-12);
 
     let csv = fs::read_to_string(out.join("extremes.csv")).unwrap();
