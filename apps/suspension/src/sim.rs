@@ -172,9 +172,10 @@ pub const STAGE_SPRING_FRACTION: f64 = 0.5;
 /// The longest step over which the springs are made implicit, in units of the fastest
 /// contact relaxation time `1 / relax_rate` ([`StepState::relax_rate`]): the springs' dashpots
 /// `k ā Δt` then stay within 10⁶ of the contacts' own resistance, where the factorisation of
-/// the resistance matrix holds. Flowing runs take steps 10⁵–10⁸ times shorter than this
-/// (σ̃ = 10: `Δt` ≈ 10⁻² against `10⁶ / relax_rate` ≈ 5·10³), so only a jammed state, whose
-/// step the displacement bound would let grow without end, meets it.
+/// the resistance matrix holds. Flowing runs take far shorter steps (nine flowing rows of the
+/// extremes table, σ̃ = 0.01, 10 and 1000, give the same rheology bit for bit without the
+/// cap), so only a jammed state, whose step the displacement bound would let grow without
+/// end, meets it.
 pub const SPRING_DT_MAX_RELAXATIONS: f64 = 1e6;
 
 /// A two-stage explicit Runge–Kutta scheme: the second stage is evaluated at
