@@ -72,7 +72,7 @@ enum Command {
         /// The extremes table instead of a flow-curve grid: σ̃ 0.01–1000, φ beyond jamming,
         /// δ = 1e-4, the largest tolerance, N = 2 (refused) to 8000, each in 2D and 3D at
         /// `full`, with outcome, force balance, overlaps and cost per row (extremes.csv,
-        /// extremes.md; ~30 min on one core). A refused or failed row is a row, not an error.
+        /// extremes.md; ~16 min on one core). A refused or failed row is a row, not an error.
         #[arg(long, conflicts_with_all = ["quick", "strain", "fidelity"])]
         extremes: bool,
         /// With --extremes: only these rows, a comma-separated list of names (`stress-100`,
@@ -174,7 +174,7 @@ struct RunArgs {
     #[arg(long = "friction-bound", value_parser = ["fn-minus-f0", "fn"])]
     friction_bound: Option<String>,
     /// Normal stiffness k_n (default 1000 σ̃/(6π)), or `auto`: the default times 1.5 (2D) or
-    /// 2.2 (3D), which holds the 5 % / 1 % overlap targets (README, "Stiffness").
+    /// 2.2 (3D), which holds the 5 % / 1 % overlap targets (docs/validate-extremes).
     #[arg(long, value_parser = parse_kn)]
     kn: Option<Kn>,
     /// Lubrication regularisation δ, in reduced gap (default 1e-3): the squeeze resistance
