@@ -177,6 +177,15 @@ pub const REJECT_GROWTH: f64 = 2.0;
 /// Rejections of one step at most; the last try is taken whatever its displacement.
 pub const MAX_REJECTIONS: usize = 20;
 
+/// The longest step over which the springs are made implicit, in units of the fastest
+/// contact relaxation time `1 / relax_rate` ([`StepState::relax_rate`]): the springs' dashpots
+/// `k ā Δt` then stay within 10⁶ of the contacts' own resistance, where the factorisation of
+/// the resistance matrix holds. Flowing runs take far shorter steps (nine flowing rows of the
+/// extremes table, σ̃ = 0.01, 10 and 1000, give the same rheology bit for bit without the
+/// cap), so only a jammed state, whose step the displacement bound would let grow without
+/// end, meets it.
+pub const SPRING_DT_MAX_RELAXATIONS: f64 = 1e6;
+
 /// A two-stage explicit Runge–Kutta scheme: the second stage is evaluated at
 /// `x + c Δt U₀`, the step is `Δt (b₁ U₀ + b₂ U₁)`.
 #[derive(Clone, Copy, Debug)]
@@ -1118,10 +1127,17 @@ impl<S: Space> Simulation<S> {
     /// step of the state last computed (`dt` when nothing moves).
     fn next_spring_dt(&self, dt: f64) -> f64 {
         let next = self.displacement_dt();
-        if next.is_finite() {
-            next
+        let next = if next.is_finite() { next } else { dt };
+        // A jammed state barely moves, so the displacement bound lets the step grow without
+        // end (10¹³ measured), and with it each spring's dashpot `k ā Δt`, until the
+        // resistance matrix is singular to round-off and its factorisation fails before the
+        // jamming test's block closes (2D N = 256, φ_A = 0.82, σ̃ = 100 did; the extremes
+        // table). Past a few relaxation times the implicit spring is relaxed anyway.
+        let rate = self.state.relax_rate;
+        if rate > 0.0 {
+            next.min(SPRING_DT_MAX_RELAXATIONS / rate)
         } else {
-            dt
+            next
         }
     }
 
@@ -1391,6 +1407,22 @@ impl<S: Space> Simulation<S> {
             norm(&total)
         } else {
             norm(&total) / f
+        }
+    }
+
+    /// The balance residual per particle relative to the typical applied force: the largest
+    /// `|Σ forces and torques|` over particles divided by the root-mean-square applied one
+    /// (the right-hand side of the solve, `F_C + γ̇ F_E`, per particle), each pair force
+    /// recomputed pairwise. 0 when nothing is applied and nothing is out of balance.
+    pub fn balance_residual_per_particle(&self) -> f64 {
+        let (total, applied) = self.balance_totals();
+        let worst = total.iter().map(|g| g.dot(g).sqrt()).fold(0.0, f64::max);
+        let n = applied.len().max(1) as f64;
+        let typical = (applied.iter().map(|g| g.dot(g)).sum::<f64>() / n).sqrt();
+        if typical == 0.0 {
+            worst
+        } else {
+            worst / typical
         }
     }
 
