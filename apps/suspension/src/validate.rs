@@ -167,12 +167,15 @@ impl Plan {
             transient: self.transient,
             fidelity: self.fidelity,
             seed: 1,
-            // The scheme the committed grids ran, pinned so that a resumed grid never mixes
-            // two schemes (the default became second order after them).
-            integrator: crate::Integrator::Euler,
-            disp_max: crate::config::EULER_DISP_MAX,
             ..Config::default()
         };
+        if !self.extremes {
+            // The scheme the committed flow-curve grids ran, pinned so that a resumed grid
+            // never mixes two schemes (the default became second order after them). The
+            // extremes table tests the default.
+            c.integrator = crate::Integrator::Euler;
+            c.disp_max = crate::config::EULER_DISP_MAX;
+        }
         let scene = &p.scene;
         if let Some(strain) = scene.strain {
             c.strain = strain;
@@ -186,6 +189,8 @@ impl Plan {
             c.kn_rule = crate::config::KnRule::Auto;
         }
         if let Some(t) = scene.tolerance {
+            // The error model is Euler's.
+            c.integrator = crate::Integrator::Euler;
             c.set_tolerance(t);
         }
         c
