@@ -402,6 +402,22 @@ fn resume_dim<S: Space>(
         }
         Progress::Running | Progress::Stopped => {}
     }
+    let session = Session {
+        hash,
+        frames: ck.frames,
+        chunks: ck.chunks,
+        wall_before: ck.wall_seconds,
+        block_start: ck.block_start,
+    };
+    let sim = from_checkpoint(config, ck)?;
+    drive(sim, dir, session, opts)
+}
+
+/// The simulation a checkpoint holds, bit for bit (solver guesses and spring step included).
+fn from_checkpoint<S: Space>(
+    config: &Config,
+    ck: Checkpoint<S>,
+) -> Result<Simulation<S>, SimError> {
     let box0 = match S::DIM {
         2 => graph_persistence::PeriodicBox::new_2d(ck.box_lengths[0], ck.box_lengths[1])?,
         _ => graph_persistence::PeriodicBox::new_3d(
@@ -423,14 +439,7 @@ fn resume_dim<S: Space>(
     )?;
     sim.set_guesses(ck.q0, ck.q1);
     sim.set_spring_dt(ck.spring_dt);
-    let session = Session {
-        hash,
-        frames: ck.frames,
-        chunks: ck.chunks,
-        wall_before: ck.wall_seconds,
-        block_start: ck.block_start,
-    };
-    drive(sim, dir, session, opts)
+    Ok(sim)
 }
 
 /// The force and torque balance of the state a run's last checkpoint holds (for a finished
@@ -449,27 +458,7 @@ fn checkpoint_balance_dim<S: Space>(config: &Config, dir: &Path) -> Result<Optio
     let Some(ck) = Checkpoint::<S>::load(dir)? else {
         return Ok(None);
     };
-    let box0 = match S::DIM {
-        2 => graph_persistence::PeriodicBox::new_2d(ck.box_lengths[0], ck.box_lengths[1])?,
-        _ => graph_persistence::PeriodicBox::new_3d(
-            ck.box_lengths[0],
-            ck.box_lengths[1],
-            ck.box_lengths[2],
-        )?,
-    };
-    let mut sim = Simulation::<S>::from_parts(
-        config,
-        ck.radii,
-        ck.positions,
-        Some(ck.orientations),
-        box0,
-        ck.strain,
-        ck.time,
-        ck.step,
-        ck.memory,
-    )?;
-    sim.set_guesses(ck.q0, ck.q1);
-    sim.set_spring_dt(ck.spring_dt);
+    let mut sim = from_checkpoint(config, ck)?;
     sim.compute()?;
     Ok(Some(sim.balance_residual_per_particle()))
 }
