@@ -294,9 +294,14 @@ pub const CSV_HEADER: &str = "row,dim,particles,phi,stress,strain_planned,delta,
 disp_max,kn,outcome,strain,balance_residual,mean_overlap,max_overlap,viscosity,\
 frictional_fraction,contacts_per_particle,steps,steps_per_strain,wall_seconds,message";
 
-/// A message as one CSV field: no commas (`;` instead), no line breaks.
+/// A message as one CSV field, quoted (RFC 4180) when it holds a comma, a quote or a line
+/// break, so that it reads back unchanged.
 fn field(message: &str) -> String {
-    message.replace([',', '\n', '\r'], ";")
+    if message.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", message.replace('"', "\"\""))
+    } else {
+        message.to_string()
+    }
 }
 
 /// The plan's settings of a row: `(strain, delta, tolerance or NaN, disp_max)`.
@@ -467,35 +472,39 @@ pub fn write_reports(
 /// plan (same id, dimension, N, φ and σ̃), once, with a known outcome, a finished one run to
 /// the row's strain. Refused and failed rows count as done too (their message is kept).
 pub fn read_record(plan: &Plan, path: &Path) -> Result<Vec<PointResult>, SimError> {
-    let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
-    let bad = |line: usize, message: String| SimError::Record {
+    let bad = |line: u64, message: String| SimError::Record {
         path: path.display().to_string(),
-        line,
+        line: line as usize,
         message,
     };
-    let mut lines = text.lines();
-    if lines.next().map(str::trim_end) != Some(CSV_HEADER) {
+    let mut reader = csv::ReaderBuilder::new()
+        .flexible(true)
+        .from_path(path)
+        .map_err(|e| bad(0, e.to_string()))?;
+    let header = reader.headers().map_err(|e| bad(1, e.to_string()))?.clone();
+    let names: Vec<&str> = CSV_HEADER.split(',').collect();
+    if header.iter().ne(names.iter().copied()) {
         return Err(bad(
             1,
             format!("the header is not that of extremes.csv (expected `{CSV_HEADER}`)"),
         ));
     }
-    let names: Vec<&str> = CSV_HEADER.split(',').collect();
     let col = |name: &str| names.iter().position(|n| *n == name).expect("a column");
     let mut out: Vec<PointResult> = Vec::new();
-    for (k, row) in lines.enumerate() {
-        let line = k + 2;
-        if row.trim().is_empty() {
+    for record in reader.records() {
+        let fields =
+            record.map_err(|e| bad(e.position().map_or(0, |p| p.line()), e.to_string()))?;
+        let line = fields.position().map_or(0, |p| p.line());
+        if fields.iter().all(|f| f.trim().is_empty()) {
             continue;
         }
-        let fields: Vec<&str> = row.split(',').collect();
         if fields.len() != names.len() {
             return Err(bad(
                 line,
                 format!("{} fields, the header has {}", fields.len(), names.len()),
             ));
         }
-        let get = |name: &str| fields[col(name)].trim();
+        let get = |name: &str| fields.get(col(name)).unwrap_or("").trim();
         let num = |name: &str| -> Result<f64, SimError> {
             get(name).parse::<f64>().map_err(|_| {
                 bad(
@@ -578,7 +587,7 @@ pub fn read_record(plan: &Plan, path: &Path) -> Result<Vec<PointResult>, SimErro
             measured: m,
             origin: Origin::Record {
                 path: path.to_path_buf(),
-                line,
+                line: line as usize,
             },
         });
     }

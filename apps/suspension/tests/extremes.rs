@@ -195,6 +195,17 @@ fn a_second_session_or_a_record_runs_no_finished_row_again() {
         e.to_string().contains("line 3") && e.to_string().contains("ran to strain"),
         "{e}"
     );
+    // A message with commas and quotes is quoted (RFC 4180) and reads back whole.
+    let original = first[0].measured.refusal.as_ref().unwrap().message.clone();
+    let tricky = "the box, at 3.453, is \"too small\"";
+    let quoted = format!("\"{}\"", tricky.replace('"', "\"\""));
+    fs::write(
+        base.join("quoted.csv"),
+        csv(&out).replace(&original, &quoted),
+    )
+    .unwrap();
+    let back = read_record(&plan, &base.join("quoted.csv")).unwrap();
+    assert_eq!(back[0].measured.refusal.as_ref().unwrap().message, tricky);
     let stray = csv(&out).replace("tiny-2d", "huge-2d");
     fs::write(base.join("stray.csv"), stray).unwrap();
     let e = read_record(&plan, &base.join("stray.csv")).unwrap_err();
