@@ -159,8 +159,11 @@ mod tests {
             seed: 1,
         };
         let mut settings = SweepSettings::default();
-        let default = suspension_config(&point, &settings).unwrap().disp_max;
-        assert_eq!(default, suspension::Config::default().disp_max);
+        // A sweep that names no step runs Euler's step, as sweeps always have (the
+        // simulator's own default is the midpoint step).
+        let default = suspension_config(&point, &settings).unwrap();
+        assert_eq!(default.disp_max, suspension::config::EULER_DISP_MAX);
+        assert_eq!(default.integrator, suspension::Integrator::Euler);
         settings.disp_max = Some(3e-3);
         assert_eq!(suspension_config(&point, &settings).unwrap().disp_max, 3e-3);
         assert!(SuspensionSimulator
