@@ -259,7 +259,8 @@ pub struct StepState<S: Space> {
     pub stress: Matrix3<f64>,
     /// Conjugate-gradient iterations of the two solves.
     pub iterations: usize,
-    /// Largest spring relaxation rate over contacts, `k ā / (dashpot + reduced drag)`: the
+    /// Largest spring relaxation rate over contacts, `k ā / (dashpot + reduced drag)` with the
+    /// contact's hydrodynamic dashpot only (not those making the springs implicit): the
     /// explicit Euler step must stay below ~2 over it.
     pub relax_rate: f64,
     /// The step over which the springs were made implicit in this evaluation (0: explicit).
@@ -689,12 +690,17 @@ impl<S: Space> Simulation<S> {
         st.stress0 = sig0;
         st.stress1 = sig1;
         st.stress = sig0 + sig1 * rate;
+        // Against the drag alone: the dashpots that made the springs implicit would make the
+        // rate ~ 1/dashpot, and the step capped by it (`next_spring_dt`) could grow unbounded.
         st.relax_rate = contacts
             .iter()
             .map(|c| {
                 let reduced = c.ai * c.aj / (c.ai + c.aj);
-                let normal = self.law.kn * c.abar / (c.gamma_n + reduced);
-                let tangential = self.law.kt * c.abar / (c.gamma_t + reduced / 1.75);
+                let (gn, gt) = self.law.spring_dashpots(c, dashpot);
+                let drag_n = (c.gamma_n - gn).max(0.0);
+                let drag_t = (c.gamma_t - gt).max(0.0);
+                let normal = self.law.kn * c.abar / (drag_n + reduced);
+                let tangential = self.law.kt * c.abar / (drag_t + reduced / 1.75);
                 normal.max(tangential)
             })
             .fold(0.0, f64::max);
@@ -1036,7 +1042,7 @@ impl<S: Space> Simulation<S> {
                 Some(shorter) => {
                     self.rejected_steps += 1;
                     if self.config.implicit_springs {
-                        self.spring_dt = shorter;
+                        self.spring_dt = self.capped_spring_dt(shorter);
                     }
                     self.compute()?;
                     dt = shorter.min(self.choose_dt());
@@ -1127,7 +1133,11 @@ impl<S: Space> Simulation<S> {
     /// step of the state last computed (`dt` when nothing moves).
     fn next_spring_dt(&self, dt: f64) -> f64 {
         let next = self.displacement_dt();
-        let next = if next.is_finite() { next } else { dt };
+        self.capped_spring_dt(if next.is_finite() { next } else { dt })
+    }
+
+    /// `dt` capped at [`SPRING_DT_MAX_RELAXATIONS`] relaxation times of the state last computed.
+    fn capped_spring_dt(&self, dt: f64) -> f64 {
         // A jammed state barely moves, so the displacement bound lets the step grow without
         // end (10¹³ measured), and with it each spring's dashpot `k ā Δt`, until the
         // resistance matrix is singular to round-off and its factorisation fails before the
@@ -1135,9 +1145,9 @@ impl<S: Space> Simulation<S> {
         // table). Past a few relaxation times the implicit spring is relaxed anyway.
         let rate = self.state.relax_rate;
         if rate > 0.0 {
-            next.min(SPRING_DT_MAX_RELAXATIONS / rate)
+            dt.min(SPRING_DT_MAX_RELAXATIONS / rate)
         } else {
-            next
+            dt
         }
     }
 

@@ -84,24 +84,29 @@ fn a_shear_jammed_run_ends_jammed_and_a_resume_does_not_restart_it() {
 /// step grew without bound (the displacement bound of a state that barely moves), and with
 /// it the implicit springs' dashpots, until the factorisation failed on a non-positive pivot
 /// before the jamming test's block of 1000 steps closed. The step over which the springs are
-/// implicit is now capped at 10⁶ relaxation times, and the run ends `jammed`.
+/// implicit is now capped at 10⁶ relaxation times, and the run ends `jammed`. The relaxation
+/// time is the spring's against the drag alone: measured with the implicit dashpots included
+/// it is the step itself, and the cap grew with the step (the two-stage default failed here
+/// at 10¹³ time units).
 #[test]
 fn a_jamming_run_at_full_fidelity_ends_jammed_not_in_a_failed_factorisation() {
-    let d = tmp("jammed-full");
-    // Euler at 3·10⁻³: the two-stage default still fails on this N = 40 scene with a
-    // non-positive pivot (its N = 256 row of the extremes table ends jammed); Euler at the
-    // same step, and midpoint at 10⁻³, end it jammed.
-    let c = Config {
-        fidelity: suspension::Fidelity::Full,
-        stress: Some(100.0),
-        integrator: suspension::Integrator::Euler,
-        disp_max: 3e-3,
-        ..jamming()
-    };
-    let s = suspension::run(&c, &d, false).unwrap();
-    assert_eq!(s.outcome, RunOutcome::Jammed, "{s:?}");
-    assert!(s.strain > 0.0 && s.strain < 0.5, "jammed at {}", s.strain);
-    fs::remove_dir_all(&d).unwrap();
+    for integrator in [
+        suspension::Integrator::Midpoint,
+        suspension::Integrator::Euler,
+    ] {
+        let d = tmp(&format!("jammed-full-{integrator:?}"));
+        let c = Config {
+            fidelity: suspension::Fidelity::Full,
+            stress: Some(100.0),
+            integrator,
+            disp_max: 3e-3,
+            ..jamming()
+        };
+        let s = suspension::run(&c, &d, false).unwrap();
+        assert_eq!(s.outcome, RunOutcome::Jammed, "{integrator:?}: {s:?}");
+        assert!(s.strain > 0.0 && s.strain < 0.5, "jammed at {}", s.strain);
+        fs::remove_dir_all(&d).unwrap();
+    }
 }
 
 #[test]
