@@ -57,7 +57,7 @@ pub fn suspension_config(
         if settings.disp_max.is_some() {
             anyhow::bail!("give either a tolerance or disp_max, not both");
         }
-        config.set_tolerance(t);
+        config.set_tolerance(t, Some(settings.integrator))?;
     }
     config.validate()?;
     // Refused before any point runs: each would simulate, then have no frame to average.

@@ -415,28 +415,54 @@ impl Config {
                  both",
             ));
         }
-        let mut table = table;
-        if table.contains_key("tolerance") {
-            // The error model is Euler's: a tolerance without an integrator means Euler.
-            table
-                .entry("integrator")
-                .or_insert(toml::Value::String(Integrator::Euler.as_str().into()));
-        }
+        let named = Self::named_integrator(&table)?;
         let mut config = Self::from_table(table)?;
         if let Some(t) = config.tolerance {
-            config.set_tolerance(t);
+            config.set_tolerance(t, named)?;
         }
         Ok(config)
     }
 
-    /// Asks for a relative η_r error of `tolerance`: sets `disp_max` by the error model of
-    /// this dimension and stress (set `dim` and `stress` first; under rate control, where the
-    /// stress is not known beforehand, `validate` refuses a tolerance).
-    pub fn set_tolerance(&mut self, tolerance: f64) {
+    /// The integrator a scene file names (`None` where it names none).
+    pub fn integrator_named_in(path: &Path) -> Result<Option<Integrator>, SimError> {
+        let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
+        Self::named_integrator(&Self::table(&text)?)
+    }
+
+    fn named_integrator(table: &toml::Table) -> Result<Option<Integrator>, SimError> {
+        table
+            .get("integrator")
+            .map(|v| {
+                Integrator::deserialize(v.clone()).map_err(|e| bad("integrator", e.to_string()))
+            })
+            .transpose()
+    }
+
+    /// Asks for a relative η_r error of `tolerance`: the error model is Euler's, so this
+    /// selects euler and sets `disp_max` by the model for this dimension and stress (set
+    /// `dim` and `stress` first; under rate control, where the stress is not known
+    /// beforehand, `validate` refuses a tolerance). `named` is the integrator the user
+    /// named, if any: another than euler is refused, since the model does not describe it.
+    pub fn set_tolerance(
+        &mut self,
+        tolerance: f64,
+        named: Option<Integrator>,
+    ) -> Result<(), SimError> {
+        if let Some(other) = named.filter(|&i| i != Integrator::Euler) {
+            return Err(bad(
+                "tolerance",
+                format!(
+                    "is calibrated for the euler integrator, but the integrator named is \
+                     {other}: give disp_max with {other}, or drop the integrator"
+                ),
+            ));
+        }
+        self.integrator = Integrator::Euler;
         self.tolerance = Some(tolerance);
         if let Some(stress) = self.stress {
             self.disp_max = disp_max_for_tolerance(self.dim, stress, tolerance);
         }
+        Ok(())
     }
 
     /// Parses a `run.toml`, which lists every key: a key missing there was not yet a key when
@@ -731,7 +757,7 @@ mod tests {
                 integrator: Integrator::Euler,
                 ..Config::default()
             };
-            c.set_tolerance(per_step * 2e-3);
+            c.set_tolerance(per_step * 2e-3, None).unwrap();
             c.validate().unwrap();
             assert!((c.disp_max - 2e-3).abs() < 1e-15, "{dim}D");
             let text = format!(
@@ -757,7 +783,7 @@ mod tests {
                     integrator: Integrator::Euler,
                     ..Config::default()
                 };
-                c.set_tolerance(1e-3);
+                c.set_tolerance(1e-3, None).unwrap();
                 c.validate().unwrap();
                 c.disp_max
             };
@@ -771,7 +797,7 @@ mod tests {
             rate: Some(0.1),
             ..Config::default()
         };
-        rate_controlled.set_tolerance(1e-3);
+        rate_controlled.set_tolerance(1e-3, None).unwrap();
         let e = rate_controlled.validate().unwrap_err().to_string();
         assert!(e.contains("tolerance") && e.contains("rate control"), "{e}");
     }
@@ -792,7 +818,7 @@ mod tests {
         };
         for t in [0.0, -1e-3, 5e-5, 0.1, f64::NAN] {
             let mut c = base.clone();
-            c.set_tolerance(t);
+            c.set_tolerance(t, None).unwrap();
             let e = c.validate().unwrap_err().to_string();
             assert!(e.contains("tolerance"), "{t}: {e}");
         }
@@ -800,7 +826,7 @@ mod tests {
             implicit_springs: false,
             ..base.clone()
         };
-        explicit.set_tolerance(3e-3);
+        explicit.set_tolerance(3e-3, None).unwrap();
         let e = explicit.validate().unwrap_err().to_string();
         assert!(e.contains("implicit springs"), "{e}");
         // A tolerance whose step was not derived from it (set as a bare field) is caught.
@@ -819,7 +845,7 @@ mod tests {
             integrator: Integrator::Euler,
             ..Config::default()
         };
-        c.set_tolerance(3e-3);
+        c.set_tolerance(3e-3, None).unwrap();
         let c = c.resolved();
         let text = c.to_run_toml().unwrap();
         assert!(text.contains("tolerance = 0.003"), "{text}");
@@ -908,21 +934,31 @@ mod tests {
         let asked = Config::from_toml_str("stress = 10\ntolerance = 0.01\n").unwrap();
         assert_eq!(asked.integrator, Integrator::Euler);
         asked.validate().unwrap();
-        let both =
-            Config::from_toml_str("stress = 10\ntolerance = 0.01\nintegrator = \"midpoint\"\n")
-                .unwrap();
-        let e = both.validate().unwrap_err().to_string();
-        assert!(e.contains("calibrated for the euler integrator"), "{e}");
+        let named = "stress = 10\ntolerance = 0.01\nintegrator = \"euler\"\n";
+        assert_eq!(
+            Config::from_toml_str(named).unwrap().disp_max,
+            asked.disp_max
+        );
+        let both = "stress = 10\ntolerance = 0.01\nintegrator = \"midpoint\"\n";
+        let e = Config::from_toml_str(both).unwrap_err().to_string();
+        assert!(
+            e.contains("calibrated for the euler integrator") && e.contains("midpoint"),
+            "{e}"
+        );
     }
 
     #[test]
     fn a_tolerance_is_refused_with_a_two_stage_integrator() {
         let mut c = Config {
             stress: Some(1.0),
-            integrator: Integrator::Midpoint,
             ..Config::default()
         };
-        c.set_tolerance(3e-3);
+        let e = c.set_tolerance(3e-3, Some(Integrator::Heun)).unwrap_err();
+        assert!(e.to_string().contains("heun"), "{e}");
+        assert_eq!(c.tolerance, None, "a refused tolerance changes nothing");
+        // Set, then the integrator changed behind its back: validate catches it.
+        c.set_tolerance(3e-3, None).unwrap();
+        c.integrator = Integrator::Midpoint;
         let e = c.validate().unwrap_err().to_string();
         assert!(e.contains("tolerance") && e.contains("midpoint"), "{e}");
     }

@@ -344,11 +344,12 @@ fn build_config(a: &RunArgs) -> Result<Config> {
     }
     // Last, so that the step follows the dimension however the two were given.
     if let Some(t) = c.tolerance {
-        if a.integrator.is_none() {
-            // The error model is Euler's: a tolerance without an integrator means Euler.
-            c.integrator = Integrator::Euler;
-        }
-        c.set_tolerance(t);
+        let named = match (a.integrator, &a.config) {
+            (Some(i), _) => Some(i),
+            (None, Some(scene)) => Config::integrator_named_in(scene)?,
+            (None, None) => None,
+        };
+        c.set_tolerance(t, named)?;
     }
     c.validate()?;
     // Refused here, before any work: the summary averages the frames at or past the

@@ -189,9 +189,8 @@ impl Plan {
             c.kn_rule = crate::config::KnRule::Auto;
         }
         if let Some(t) = scene.tolerance {
-            // The error model is Euler's.
-            c.integrator = crate::Integrator::Euler;
-            c.set_tolerance(t);
+            c.set_tolerance(t, None)
+                .expect("a tolerance with no integrator named is accepted");
         }
         c
     }

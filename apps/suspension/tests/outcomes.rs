@@ -383,7 +383,19 @@ fn the_binary_refuses_bad_plans_in_one_line_before_writing_anything() {
         "drag",
         "--out",
     ];
+    // A scene naming the midpoint step, then a tolerance (whose error model is Euler's).
+    let scene = format!("{}.toml", d.display());
+    fs::write(&scene, "integrator = \"midpoint\"\n").unwrap();
+    let short = ["--particles", "40", "--strain", "0.05", "--transient", "0"];
     for (extra, says) in [
+        (
+            &[&short[..], &["--config", &scene, "--tolerance", "0.01"]].concat()[..],
+            "calibrated for the euler integrator, but the integrator named is midpoint",
+        ),
+        (
+            &[&short[..], &["--integrator", "heun", "--tolerance", "0.01"]].concat()[..],
+            "the integrator named is heun",
+        ),
         // The default transient (1) is beyond the end strain: nothing would be averaged.
         (&["--particles", "40", "--strain", "0.05"][..], "transient"),
         (
@@ -409,10 +421,10 @@ fn the_binary_refuses_bad_plans_in_one_line_before_writing_anything() {
         assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
         assert!(empty(&d), "{extra:?} left {d:?} behind");
     }
-    let good = ["--particles", "40", "--strain", "0.05", "--transient", "0"];
-    let r = suspension(&[&base[..], &[out.as_str()], &good[..]].concat());
+    let r = suspension(&[&base[..], &[out.as_str()], &short[..]].concat());
     assert_eq!(r.status.code(), Some(0), "{}", text(&r.stderr));
     fs::remove_dir_all(&d).unwrap();
+    fs::remove_file(&scene).unwrap();
 }
 
 #[test]
