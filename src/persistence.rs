@@ -834,31 +834,9 @@ fn plain(
     drop(loop_ranks);
     debug_assert!(d1.is_sorted_by(|a, b| pair_order(a, b, sign).is_le()));
 
-    let end = filtration_end(options, || {
-        let last_edge = sorted.last().map(|&(b, _)| crate::sort::unsortable(b));
-        (last_edge, elder.last_of(uf.entered_births()))
-    });
-    Ok(Persistence {
-        order: options.order,
-        boundary: options.boundary,
-        end,
-        vertices: n,
-        edges: sorted.len(),
-        excluded_edges,
-        cut_edges,
-        triangles: 0,
-        diagrams: vec![
-            Diagram {
-                dimension: 0,
-                pairs: d0,
-            },
-            Diagram {
-                dimension: 1,
-                pairs: d1,
-            },
-        ],
-        spanning: None,
-    })
+    let mut result = elder.persistence(options, uf.entered_births(), [d0, d1], None);
+    (result.vertices, result.excluded_edges, result.cut_edges) = (n, excluded_edges, cut_edges);
+    Ok(result)
 }
 
 /// [`plain`] for the periodic quotient (no triangles, no cycles, no explicit vertex values):
@@ -985,31 +963,10 @@ fn plain_periodic(
     }
     drop(loop_ranks);
 
-    let end = filtration_end(options, || {
-        let last_edge = sorted.last().map(|&(b, _)| crate::sort::unsortable(b));
-        (last_edge, elder.last_of(uf.entered_births()))
-    });
-    Ok(Persistence {
-        order: options.order,
-        boundary: options.boundary,
-        end,
-        vertices: n,
-        edges: sorted.len(),
-        excluded_edges,
-        cut_edges: 0,
-        triangles: 0,
-        diagrams: vec![
-            Diagram {
-                dimension: 0,
-                pairs: d0,
-            },
-            Diagram {
-                dimension: 1,
-                pairs: d1,
-            },
-        ],
-        spanning: Some(span.finish()),
-    })
+    let spanning = Some(span.finish());
+    let mut result = elder.persistence(options, uf.entered_births(), [d0, d1], spanning);
+    (result.vertices, result.excluded_edges) = (n, excluded_edges);
+    Ok(result)
 }
 
 /// Marks a shifted edge's sort record in [`plain_periodic`] (on its first endpoint).
@@ -1041,6 +998,43 @@ impl<'a, P> Elder<'a, P> {
         births
             .map(|b| self.key_of(b))
             .fold(None, |m: Option<f64>, k| Some(m.map_or(k, |m| m.max(k))))
+    }
+
+    /// A lean path's result: dimensions 0 and 1 over all the sorted edges, no triangles, its
+    /// end from the last edge and the `births` of the vertices that entered. The caller fills
+    /// in the vertex count and the edges it left out.
+    fn persistence(
+        &self,
+        options: &Options,
+        births: impl Iterator<Item = u32>,
+        [d0, d1]: [Vec<PersistencePair>; 2],
+        spanning: Option<Spanning>,
+    ) -> Persistence {
+        let end = filtration_end(options, || {
+            let last_edge = self.sorted.last().map(|&(b, _)| crate::sort::unsortable(b));
+            (last_edge, self.last_of(births))
+        });
+        Persistence {
+            order: options.order,
+            boundary: options.boundary,
+            end,
+            vertices: 0,
+            edges: self.sorted.len(),
+            excluded_edges: 0,
+            cut_edges: 0,
+            triangles: 0,
+            diagrams: vec![
+                Diagram {
+                    dimension: 0,
+                    pairs: d0,
+                },
+                Diagram {
+                    dimension: 1,
+                    pairs: d1,
+                },
+            ],
+            spanning,
+        }
     }
 
     /// Roots `ru` and `rv` (births `bu`, `bv`) meet at the edge of rank `rank` and key `key`:
