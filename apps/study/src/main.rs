@@ -521,7 +521,7 @@ fn sweep_status(dir: &Path) -> Result<std::collections::BTreeMap<&'static str, u
                 ),
                 PointStatus::Partial => format!(
                     "started (strain {:.2})",
-                    study::simulator::current_strain(&sweep.point_dir(p).join("sim"))
+                    sweep.run_folder(p).latest_strain()
                 ),
                 PointStatus::Jammed(m) => format!("{m} (eta_r infinite; no network)"),
                 other => format!("{other:?}").to_lowercase(),

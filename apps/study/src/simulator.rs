@@ -16,15 +16,6 @@ pub fn default_simulator() -> SuspensionSimulator {
 #[derive(Clone, Debug, Default)]
 pub struct SuspensionSimulator;
 
-/// Current strain of a run folder (another process's, for `status`) from the last row of its
-/// `rheology.csv` (0 when none).
-pub fn current_strain(run_dir: &Path) -> f64 {
-    suspension::output::read_rheology(&run_dir.join(suspension::output::RHEOLOGY_FILE))
-        .ok()
-        .and_then(|rows| rows.last().map(|r| r.strain))
-        .unwrap_or(0.0)
-}
-
 /// The simulator configuration of a state point.
 pub fn suspension_config(
     point: &StatePoint,
@@ -123,11 +114,7 @@ impl Simulator for SuspensionSimulator {
                     std::thread::sleep(std::time::Duration::from_millis(200));
                 }
             });
-            let r = if run_dir.join("run.toml").is_file() {
-                suspension::resume_with(run_dir, &opts)
-            } else {
-                suspension::run_with(&config, run_dir, &opts)
-            };
+            let r = suspension::folder::RunFolder::new(run_dir).run_or_resume(&config, &opts);
             done.store(true, std::sync::atomic::Ordering::Relaxed);
             let summary = r?;
             match summary.outcome {

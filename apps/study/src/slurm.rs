@@ -431,7 +431,7 @@ pub fn status_text(sweep: &Sweep, point: &StatePoint, live: Option<&[String]>) -
         }
         TaskState::Running { job, host, since } => Some(format!(
             "running (Slurm task {job} on {host} since {since}, strain {:.2})",
-            crate::simulator::current_strain(&sweep.point_dir(point).join("sim"))
+            sweep.run_folder(point).latest_strain()
         )),
     }
 }

@@ -136,7 +136,7 @@ pub fn detect(dir: &Path) -> Result<RunFormat, SourceError> {
         return Ok(RunFormat::Jsonl);
     }
     let frames = frames_dir(dir);
-    if dir.join("run.toml").is_file()
+    if suspension::folder::RunFolder::new(dir).is_started()
         || frames.join(suspension::frames_io::PARTICLES_TABLE).is_dir()
     {
         return Ok(RunFormat::Suspension);
@@ -165,7 +165,7 @@ pub fn open_run(dir: &Path) -> Result<RunStream, SourceError> {
         source: e,
     };
     let rheology_csv = || -> Result<Option<RheologySeries>, SourceError> {
-        let r = dir.join("rheology.csv");
+        let r = suspension::folder::RunFolder::new(dir).rheology_csv();
         Ok(if r.is_file() {
             Some(read_rheology_csv(&r)?)
         } else {

@@ -28,6 +28,8 @@ use std::path::{Path, PathBuf};
 
 /// Manifest file name.
 pub const MANIFEST: &str = "manifest.json";
+/// A point's run folder (a [`suspension::folder::RunFolder`]).
+pub const RUN_SUBDIR: &str = "sim";
 /// Marker of a finished simulation.
 pub const SIM_DONE: &str = "sim.done";
 /// Marker of a complete point.
@@ -341,6 +343,11 @@ impl Sweep {
         self.dir.join("points").join(point.dir_name())
     }
 
+    /// The simulator's run folder of a point.
+    pub fn run_folder(&self, point: &StatePoint) -> suspension::folder::RunFolder {
+        suspension::folder::RunFolder::new(self.point_dir(point).join(RUN_SUBDIR))
+    }
+
     /// State of point k, read from its folder.
     pub fn status(&self, point: &StatePoint) -> PointStatus {
         let d = self.point_dir(point);
@@ -353,7 +360,7 @@ impl Sweep {
             PointStatus::Failed(std::fs::read_to_string(d.join(FAILED)).unwrap_or_default())
         } else if d.join(SIM_DONE).is_file() {
             PointStatus::Simulated
-        } else if d.join("sim").is_dir() {
+        } else if d.join(RUN_SUBDIR).is_dir() {
             PointStatus::Partial
         } else {
             PointStatus::Pending
@@ -422,7 +429,7 @@ impl Sweep {
         progress: &(dyn Fn(f64) + Sync),
     ) -> Result<PointOutcome, SweepError> {
         let name = point.dir_name();
-        let run_dir = dir.join("sim");
+        let run_dir = dir.join(RUN_SUBDIR);
         let mut outcome = PointOutcome::NetworkOnly;
         if !dir.join(SIM_DONE).is_file() {
             outcome = if run_dir.is_dir() {

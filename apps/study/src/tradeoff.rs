@@ -155,16 +155,9 @@ fn stress_dir(out: &Path, stress: f64) -> PathBuf {
 /// Runs (or resumes, or skips when finished) one variant and measures it.
 fn run_variant(scene: &Scene, stress: f64, v: &Variant, dir: &Path) -> anyhow::Result<Measured> {
     let config = variant_config(scene, stress, v)?;
-    let sim = dir.join("sim");
-    let status = suspension::run_status(&sim)?;
-    let summary = match status {
-        suspension::RunStatus::Absent => {
-            std::fs::create_dir_all(dir)
-                .with_context(|| format!("cannot create {}", dir.display()))?;
-            suspension::run(&config, &sim, false)
-        }
-        _ => suspension::resume(&sim, false),
-    }?;
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let sim = suspension::folder::RunFolder::new(dir.join(crate::sweep::RUN_SUBDIR));
+    let summary = sim.run_or_resume(&config, &suspension::RunOptions::default())?;
     anyhow::ensure!(
         summary.outcome != suspension::RunOutcome::Jammed,
         "jammed at strain {} (η_r infinite): no steady state to compare",
@@ -177,7 +170,7 @@ fn run_variant(scene: &Scene, stress: f64, v: &Variant, dir: &Path) -> anyhow::R
     );
     let wall = summary.wall_seconds;
     let averages = run_network(
-        &sim,
+        sim.path(),
         &dir.join("network"),
         &NetworkOptions {
             transient: scene.transient,

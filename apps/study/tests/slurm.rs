@@ -659,7 +659,7 @@ fn a_cancelled_task_leaves_failed_with_its_log_and_is_resumed() {
         "{line}"
     );
     assert!(!dir.join("slurm.running").exists());
-    let strain_at_cancel = study::simulator::current_strain(&dir.join("sim"));
+    let strain_at_cancel = suspension::folder::RunFolder::new(dir.join("sim")).latest_strain();
     assert!(strain_at_cancel < 30.0, "{strain_at_cancel}");
 
     // The same command with --wait resumes the cancelled run (Slurm may still be tidying the

@@ -8,8 +8,7 @@
 //!
 //! # Running from Rust (what the study calls)
 //! ```no_run
-//! use suspension::{Config, RunOutcome, RunStatus};
-//! use std::path::Path;
+//! use suspension::{folder::RunFolder, Config, RunOptions, RunOutcome};
 //! let config = Config {
 //!     dim: 2,
 //!     particles: 500,
@@ -18,37 +17,21 @@
 //!     strain: 2.0,
 //!     ..Config::default()
 //! };
-//! let dir = Path::new("/tmp/run1");
-//! let summary = if suspension::is_over(dir) {
-//!     // A finished or jammed run is left alone; this re-reads its summary.
-//!     suspension::resume(dir, false)?
-//! } else if dir.join("run.toml").exists() {
-//!     suspension::resume(dir, false)? // continue a killed or stopped run
-//! } else {
-//!     suspension::run(&config, dir, false)?
-//! };
+//! let folder = RunFolder::new("/tmp/run1");
+//! // Starts the run, continues a killed or stopped one, or re-reads a finished one.
+//! let summary = folder.run_or_resume(&config, &RunOptions::default())?;
 //! match summary.outcome {
 //!     RunOutcome::Finished => println!("eta_r = {}", summary.viscosity),
 //!     RunOutcome::Jammed => println!("jammed at strain {}", summary.strain),
 //!     RunOutcome::Stopped => println!("stopped by a guard at strain {}", summary.strain),
 //! }
-//! assert!(matches!(
-//!     suspension::run_status(dir)?,
-//!     RunStatus::Finished | RunStatus::Jammed { .. }
-//! ));
-//! // Frames: suspension::frames_io::read_run(&dir.join("frames"))
-//! # Ok::<(), suspension::SimError>(())
+//! for chunk in folder.frame_chunks()? {
+//!     println!("{} frames", chunk?.len());
+//! }
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
-//! # Run directory
-//! ```text
-//! DIR/run.toml            resolved configuration + program version (resume reads it)
-//! DIR/rheology.csv        one row per frame (columns: output::RHEOLOGY_COLUMNS)
-//! DIR/frames/particles/chunk-NNNNNN.parquet      frames_io schema, one file per chunk
-//! DIR/frames/interactions/chunk-NNNNNN.parquet
-//! DIR/checkpoint.bin      state at the last chunk boundary, or where the run jammed
-//!                         or a guard stopped it (output module docs)
-//! ```
+//! The run directory's layout is in [`folder`].
 //!
 //! # Modules, in data-flow order
 //! [`config`] → [`init`] → step loop in [`sim`] {[`geometry`] → [`contact`] / [`lubrication`]
@@ -58,6 +41,7 @@ pub mod config;
 pub mod contact;
 pub mod error;
 pub mod extremes;
+pub mod folder;
 pub mod frame;
 pub mod frames_io;
 pub mod geometry;

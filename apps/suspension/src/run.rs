@@ -2,11 +2,11 @@
 
 use crate::config::{Config, Control};
 use crate::error::SimError;
+use crate::folder::RunFolder;
 use crate::frame::Frame;
-use crate::frames_io::{self, FRAMES_SUBDIR};
+use crate::frames_io;
 use crate::output::{
-    fnv1a, read_rheology, truncate_rheology, write_atomic, BlockStart, Checkpoint, Progress,
-    RheologyRow, CHECKPOINT_FILE, RHEOLOGY_FILE, RUN_TOML,
+    fnv1a, truncate_rheology, write_atomic, BlockStart, Checkpoint, Progress, RheologyRow,
 };
 use crate::sim::{Event, Guards, Simulation, Stop};
 use crate::space::{Dim2, Dim3, Space};
@@ -226,7 +226,7 @@ pub fn run_with(
     opts: &RunOptions,
 ) -> Result<RunSummary, SimError> {
     config.validate()?;
-    if out_dir.join(RUN_TOML).exists() {
+    if RunFolder::new(out_dir).run_toml().exists() {
         return Err(SimError::RunDir {
             path: out_dir.display().to_string(),
             message: "already holds a run (run.toml exists): use `suspension resume` or another \
@@ -261,12 +261,15 @@ fn start_fresh<S: Space>(
 ) -> Result<RunSummary, SimError> {
     if let Some(text) = run_toml {
         fs::create_dir_all(dir).map_err(|e| SimError::io(dir, e))?;
-        write_atomic(&dir.join(RUN_TOML), text.as_bytes())?;
+        write_atomic(&RunFolder::new(dir).run_toml(), text.as_bytes())?;
     }
-    frames_io::remove_chunks_from(&dir.join(FRAMES_SUBDIR), 0)
+    frames_io::remove_chunks_from(&RunFolder::new(dir).frames_dir(), 0)
         .map_err(|e| SimError::Frames(e.to_string()))?;
-    write_atomic(&dir.join(RHEOLOGY_FILE), RheologyRow::header().as_bytes())?;
-    let _ = fs::remove_file(dir.join(CHECKPOINT_FILE));
+    write_atomic(
+        &RunFolder::new(dir).rheology_csv(),
+        RheologyRow::header().as_bytes(),
+    )?;
+    let _ = fs::remove_file(RunFolder::new(dir).checkpoint());
     let session = Session {
         hash,
         frames: 0,
@@ -277,8 +280,8 @@ fn start_fresh<S: Space>(
     drive(sim, dir, session, opts)
 }
 
-fn read_run_toml(dir: &Path) -> Result<(Config, u64), SimError> {
-    let path = dir.join(RUN_TOML);
+pub(crate) fn read_run_toml(dir: &Path) -> Result<(Config, u64), SimError> {
+    let path = RunFolder::new(dir).run_toml();
     if !path.exists() {
         return Err(SimError::RunDir {
             path: dir.display().to_string(),
@@ -315,7 +318,7 @@ pub fn resume(dir: &Path, progress: bool) -> Result<RunSummary, SimError> {
 /// error.
 pub fn resume_with(dir: &Path, opts: &RunOptions) -> Result<RunSummary, SimError> {
     let (config, hash) = read_run_toml(dir)?;
-    let frames_dir = dir.join(FRAMES_SUBDIR);
+    let frames_dir = RunFolder::new(dir).frames_dir();
     match config.dim {
         2 => resume_dim::<Dim2>(&config, dir, &frames_dir, hash, opts),
         _ => resume_dim::<Dim3>(&config, dir, &frames_dir, hash, opts),
@@ -329,7 +332,7 @@ fn resume_dim<S: Space>(
     hash: u64,
     opts: &RunOptions,
 ) -> Result<RunSummary, SimError> {
-    let ckpt_path = dir.join(CHECKPOINT_FILE);
+    let ckpt_path = RunFolder::new(dir).checkpoint();
     let Some(ck) = Checkpoint::<S>::load(dir)? else {
         let chunks =
             frames_io::list_chunks(frames_dir).map_err(|e| SimError::Frames(e.to_string()))?;
@@ -378,7 +381,7 @@ fn resume_dim<S: Space>(
     }
     frames_io::remove_chunks_from(frames_dir, ck.chunks as usize)
         .map_err(|e| SimError::Frames(e.to_string()))?;
-    truncate_rheology(&dir.join(RHEOLOGY_FILE), ck.frames as usize)?;
+    truncate_rheology(&RunFolder::new(dir).rheology_csv(), ck.frames as usize)?;
     match ck.progress {
         Progress::Finished => {
             return summarize(
@@ -465,7 +468,7 @@ fn checkpoint_balance_dim<S: Space>(config: &Config, dir: &Path) -> Result<Optio
 
 /// Where the run in `dir` stands (reads `run.toml` and the checkpoint only).
 pub fn run_status(dir: &Path) -> Result<RunStatus, SimError> {
-    if !dir.join(RUN_TOML).exists() {
+    if !RunFolder::new(dir).run_toml().exists() {
         return Ok(RunStatus::Absent);
     }
     let (config, _) = read_run_toml(dir)?;
@@ -490,13 +493,9 @@ pub fn is_finished(dir: &Path) -> bool {
     matches!(run_status(dir), Ok(RunStatus::Finished))
 }
 
-/// Whether the run in `dir` is over, finished or jammed, so that `resume` would only re-read
-/// its summary (false for anything unreadable).
+/// [`RunFolder::is_over`] of `dir`.
 pub fn is_over(dir: &Path) -> bool {
-    matches!(
-        run_status(dir),
-        Ok(RunStatus::Finished | RunStatus::Jammed { .. })
-    )
+    RunFolder::new(dir).is_over()
 }
 
 /// What the step loop of a session starts from besides the simulation: the `run.toml` hash,
@@ -564,7 +563,7 @@ fn row<S: Space>(sim: &Simulation<S>, dt: f64) -> RheologyRow {
     }
 }
 
-fn frames_err(e: frames_io::FramesError) -> SimError {
+pub(crate) fn frames_err(e: frames_io::FramesError) -> SimError {
     SimError::Frames(e.to_string())
 }
 
@@ -635,8 +634,8 @@ fn drive<S: Space>(
         max_wall: opts.max_wall.or(config.max_wall),
         halt_at_step: opts.stop_after_steps,
     };
-    let frames_dir = dir.join(FRAMES_SUBDIR);
-    let rheo_path = dir.join(RHEOLOGY_FILE);
+    let frames_dir = RunFolder::new(dir).frames_dir();
+    let rheo_path = RunFolder::new(dir).rheology_csv();
     let mut rheo = std::io::BufWriter::new(
         fs::OpenOptions::new()
             .append(true)
@@ -750,9 +749,9 @@ fn drive<S: Space>(
 /// `DIR/lfdem/par_run.dat` and `int_run.dat`, written into a temporary folder and renamed, so
 /// a folder under the final name is always complete.
 fn write_lfdem(dir: &Path) -> Result<(), SimError> {
-    let frames = frames_io::read_run(&dir.join(FRAMES_SUBDIR)).map_err(frames_err)?;
+    let frames = frames_io::read_run(&RunFolder::new(dir).frames_dir()).map_err(frames_err)?;
     let tmp = dir.join(format!("{LFDEM_SUBDIR}.tmp"));
-    let done = dir.join(LFDEM_SUBDIR);
+    let done = RunFolder::new(dir).lfdem_dir();
     let lfdem_err = |e: &dyn std::fmt::Display| SimError::Frames(format!("LF_DEM output: {e}"));
     if tmp.exists() {
         std::fs::remove_dir_all(&tmp).map_err(|e| lfdem_err(&e))?;
@@ -775,7 +774,7 @@ fn summarize(
     strain: f64,
     wall_seconds: f64,
 ) -> Result<RunSummary, SimError> {
-    let rows = read_rheology(&dir.join(RHEOLOGY_FILE))?;
+    let rows = RunFolder::new(dir).rheology()?;
     // Only frames past the transient: with none there, the averages are NaN, not the
     // transient's (frame 0 is the unsheared packing).
     let late: Vec<&RheologyRow> = rows

@@ -17,11 +17,10 @@
 
 use crate::config::{Config, Fidelity};
 use crate::error::SimError;
+use crate::folder::RunFolder;
 use crate::output::write_atomic;
 use crate::plot::{save, Figure, OrPlot, PlotError, TAB10};
-use crate::run::{
-    resume_with, run_status, run_with, RunOptions, RunOutcome, RunStatus, RunSummary,
-};
+use crate::run::{run_status, RunOptions, RunOutcome, RunStatus, RunSummary};
 use indicatif::MultiProgress;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -317,11 +316,7 @@ pub fn run_point(
 ) -> Result<PointResult, SimError> {
     let dir = point_dir(out, p);
     let config = plan.config(p);
-    let summary = match run_status(&dir) {
-        Ok(RunStatus::Absent) => run_with(&config, &dir, opts),
-        Ok(_) => resume_with(&dir, opts),
-        Err(e) => Err(e),
-    };
+    let summary = RunFolder::new(&dir).run_or_resume(&config, opts);
     let measured = match summary {
         Ok(summary) => {
             let mut m = Measured::from(&summary);
@@ -334,7 +329,7 @@ pub fn run_point(
         // the table records the message and goes on. Trouble with the files is no row's.
         Err(e) if plan.extremes && crate::extremes::is_the_scenes(&e) => Measured {
             refusal: Some(Refusal {
-                started: dir.join(crate::output::RUN_TOML).exists(),
+                started: RunFolder::new(&dir).is_started(),
                 message: crate::error::one_line(&e),
             }),
             ..Measured::nan(config.kn_value())

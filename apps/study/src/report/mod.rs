@@ -73,7 +73,7 @@ impl PointData {
         self.dir.join("network")
     }
     fn run_dir(&self) -> PathBuf {
-        self.dir.join("sim")
+        self.dir.join(crate::sweep::RUN_SUBDIR)
     }
     fn n(&self) -> usize {
         self.point.particles
