@@ -354,31 +354,39 @@ pub fn read_record(plan: &Plan, path: &Path) -> Result<Vec<PointResult>, SimErro
     if plan.extremes {
         return crate::extremes::read_record(plan, path);
     }
-    let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
-    let bad = |line: usize, message: String| SimError::Record {
+    let bad = |line: u64, message: String| SimError::Record {
         path: path.display().to_string(),
-        line,
+        line: line as usize,
         message,
     };
-    let mut lines = text.lines();
-    let header = lines.next().unwrap_or("");
-    let current = CSV_HEADER.trim_end();
+    let file = std::fs::File::open(path).map_err(|e| SimError::io(path, e))?;
+    let mut reader = csv::ReaderBuilder::new()
+        .flexible(true)
+        .from_reader(std::io::BufReader::new(file));
+    let header = reader.headers().map_err(|e| bad(1, e.to_string()))?.clone();
+    let header: Vec<&str> = header.iter().collect();
+    let current: Vec<&str> = CSV_HEADER.trim_end().split(',').collect();
     // The header before the outcome column: every row of such a record ran to its end.
-    let before_outcome = current.trim_end_matches(",outcome");
+    let before_outcome = &current[..current.len() - 1];
     if header != current && header != before_outcome {
         return Err(bad(
             1,
-            format!("the header is not that of validate.csv (expected `{current}`)"),
+            format!(
+                "the header is not that of validate.csv (expected `{}`)",
+                CSV_HEADER.trim_end()
+            ),
         ));
     }
-    let names: Vec<&str> = header.split(',').collect();
+    let names = header;
     let mut out: Vec<PointResult> = Vec::new();
-    for (k, row) in lines.enumerate() {
-        let line = k + 2;
-        if row.trim().is_empty() {
+    for record in reader.records() {
+        let record =
+            record.map_err(|e| bad(e.position().map_or(0, |p| p.line()), e.to_string()))?;
+        let line = record.position().map_or(0, |p| p.line());
+        let fields: Vec<&str> = record.iter().collect();
+        if fields.iter().all(|f| f.trim().is_empty()) {
             continue;
         }
-        let fields: Vec<&str> = row.split(',').collect();
         if fields.len() != names.len() {
             return Err(bad(
                 line,
@@ -493,7 +501,7 @@ pub fn read_record(plan: &Plan, path: &Path) -> Result<Vec<PointResult>, SimErro
             measured,
             origin: Origin::Record {
                 path: path.to_path_buf(),
-                line,
+                line: line as usize,
             },
         });
     }
