@@ -180,10 +180,11 @@ pub const MAX_REJECTIONS: usize = 20;
 /// The longest step over which the springs are made implicit, in units of the fastest
 /// contact relaxation time `1 / relax_rate` ([`StepState::relax_rate`]): the springs' dashpots
 /// `k ā Δt` then stay within 10⁶ of the contacts' own resistance, where the factorisation of
-/// the resistance matrix holds. Flowing runs take far shorter steps (nine flowing rows of the
-/// extremes table, σ̃ = 0.01, 10 and 1000, give the same rheology bit for bit without the
-/// cap), so only a jammed state, whose step the displacement bound would let grow without
-/// end, meets it.
+/// the resistance matrix holds. The relaxation is the spring's against the contact's drag,
+/// without the dashpots that make the springs implicit (with them it is the step itself,
+/// and the cap would grow with it). Flowing runs take far shorter steps (every row of the
+/// extremes table gives the same rheology bit for bit with and without the cap), so only a
+/// jammed state, whose step the displacement bound would let grow without end, meets it.
 pub const SPRING_DT_MAX_RELAXATIONS: f64 = 1e6;
 
 /// A two-stage explicit Runge–Kutta scheme: the second stage is evaluated at
