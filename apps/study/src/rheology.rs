@@ -51,11 +51,9 @@ pub struct RheologySummary {
     pub shear_rate: Stat,
     /// Row-wise viscosity (± std).
     pub viscosity_rows: Stat,
-    /// The time-averaged relative viscosity `σ̃ Δt/Δγ` under stress control, when the stress
-    /// is known. Rows are equally spaced in strain, so this is `σ̃ ⟨1/γ̇⟩` over the rows, not
-    /// `σ̃/⟨γ̇⟩`: a strain-weighted mean of γ̇ over-weights the fast stretches and would bias
-    /// η_r low wherever γ̇ fluctuates (the thickened and DST states). Infinite when a kept row
-    /// has stopped (γ̇ ≤ 0: shear-jammed).
+    /// The time-averaged relative viscosity under stress control, when the stress is known:
+    /// the simulator's [`suspension::output::stress_controlled_viscosity`] of the kept rows
+    /// (`σ̃ ⟨1/γ̇⟩`; infinite when a kept row has stopped).
     pub eta_r: Option<f64>,
     /// Standard error of `eta_r` (block averaging over the correlated rows).
     #[serde(default)]
@@ -71,13 +69,18 @@ impl RheologySeries {
             .collect();
         let shear_rate = Stat::of(keep.iter().map(|&k| self.shear_rate[k]));
         let viscosity_rows = Stat::of(keep.iter().map(|&k| self.viscosity[k]));
-        let stopped = keep
-            .iter()
-            .any(|&k| self.shear_rate[k].is_nan() || self.shear_rate[k] <= 0.0);
-        let slowness = Stat::of(keep.iter().map(|&k| 1.0 / self.shear_rate[k]));
-        let (eta_r, eta_r_err) = match (stress, slowness.mean) {
-            (Some(_), _) if stopped => (Some(f64::INFINITY), None),
-            (Some(s), Some(m)) => (Some(s * m), slowness.sem.map(|e| s * e)),
+        let rates = || keep.iter().map(|&k| self.shear_rate[k]);
+        let (eta_r, eta_r_err) = match stress {
+            Some(s) if !keep.is_empty() => {
+                let eta = suspension::output::stress_controlled_viscosity(s, rates());
+                // The error of the mean slowness 1/γ̇, by blocks of correlated rows.
+                let err = if eta.is_finite() {
+                    Stat::of(rates().map(|r| 1.0 / r)).sem.map(|e| s * e)
+                } else {
+                    None
+                };
+                (Some(eta), err)
+            }
             _ => (None, None),
         };
         RheologySummary {
@@ -223,6 +226,36 @@ mod tests {
         write_rows(&p, &[(1.0, 0.5), (1.5, 0.0)]);
         let s = read_rheology_csv(&p).unwrap();
         assert_eq!(s.summary(Some(10.0), 1.0).eta_r, Some(f64::INFINITY));
+    }
+
+    #[test]
+    fn the_study_and_the_simulator_summarise_a_run_to_the_same_viscosity() {
+        let dir = tempfile::tempdir().unwrap();
+        let run = suspension::folder::RunFolder::new(dir.path().join("run"));
+        let config = suspension::Config {
+            dim: 2,
+            particles: 30,
+            phi: 0.76,
+            stress: Some(5.0),
+            strain: 0.06,
+            frame_every: 0.005,
+            transient: 0.02,
+            fidelity: suspension::Fidelity::Drag,
+            ..suspension::Config::default()
+        };
+        let summary = run
+            .run_or_resume(&config, &suspension::RunOptions::default())
+            .unwrap();
+        let ours = read_rheology_csv(&run.rheology_csv())
+            .unwrap()
+            .summary(Some(5.0), 0.02);
+        assert_eq!(ours.shear_rate.n, summary.averaged_frames);
+        let eta = ours.eta_r.unwrap();
+        assert!(eta.is_finite() && eta > 1.0, "{ours:?}");
+        assert!(
+            (eta - summary.viscosity).abs() <= 1e-12 * eta,
+            "{eta} {summary:?}"
+        );
     }
 
     /// Found by fuzzing (apps/fuzz): a column numbered 0 underflowed the column index.

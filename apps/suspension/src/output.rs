@@ -118,6 +118,28 @@ impl RheologyRow {
     }
 }
 
+/// The time-averaged relative viscosity `σ̃ Δt/Δγ` of stress-controlled frames equally
+/// spaced in strain: `σ̃ ⟨1/γ̇⟩` over their shear rates. (`σ̃/⟨γ̇⟩` would weight each
+/// stretch of strain equally, over-weight the fast ones and bias η_r low wherever γ̇
+/// fluctuates: by 0.4–1.1 % on 3D runs at φ = 0.50.) Infinite when a frame has stopped
+/// (γ̇ ≤ 0 or NaN: shear-jammed), NaN without frames. The simulator's run summary and the
+/// study both use it.
+pub fn stress_controlled_viscosity(stress: f64, rates: impl IntoIterator<Item = f64>) -> f64 {
+    let (mut slowness, mut frames) = (0.0, 0usize);
+    for rate in rates {
+        if !(rate > 0.0) {
+            return f64::INFINITY;
+        }
+        slowness += 1.0 / rate;
+        frames += 1;
+    }
+    if frames == 0 {
+        f64::NAN
+    } else {
+        stress * slowness / frames as f64
+    }
+}
+
 /// Reads every complete row of a rheology file: the one reader of `rheology.csv` (the
 /// simulator's resume, the study, `status`). Columns are found by name. A torn last line (a
 /// killed writer) is not a row; any other bad line is an error naming it.
@@ -738,6 +760,19 @@ impl<S: Space> Checkpoint<S> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_stress_controlled_viscosity_is_the_time_average() {
+        // Equal strain steps at γ̇ = 1, 0.5, 0.25 take 1, 2, 4 time units: σ̃ Δt/Δγ = 10 · 7/3.
+        let eta = stress_controlled_viscosity(10.0, [1.0, 0.5, 0.25]);
+        assert!((eta - 70.0 / 3.0).abs() < 1e-12, "{eta}");
+        assert_eq!(stress_controlled_viscosity(10.0, [1.0, 0.0]), f64::INFINITY);
+        assert_eq!(
+            stress_controlled_viscosity(10.0, [1.0, f64::NAN]),
+            f64::INFINITY
+        );
+        assert!(stress_controlled_viscosity(10.0, []).is_nan());
+    }
     use crate::space::Dim3;
     use nalgebra::Vector3;
 

@@ -6,7 +6,8 @@ use crate::folder::RunFolder;
 use crate::frame::Frame;
 use crate::frames_io;
 use crate::output::{
-    fnv1a, truncate_rheology, write_atomic, BlockStart, Checkpoint, Progress, RheologyRow,
+    fnv1a, stress_controlled_viscosity, truncate_rheology, write_atomic, BlockStart, Checkpoint,
+    Progress, RheologyRow,
 };
 use crate::sim::{Event, Guards, Simulation, Stop};
 use crate::space::{Dim2, Dim3, Space};
@@ -156,10 +157,11 @@ pub struct RunSummary {
     /// Wall time of the step loop over all sessions up to now (a session killed between
     /// checkpoints loses the time since its last one; checkpoints of format 1 recorded none).
     pub wall_seconds: f64,
-    /// Mean shear rate over frames past the transient (0 for a jammed run: its flow
-    /// stopped).
+    /// Time-averaged shear rate `Δγ/Δt` over the frames past the transient, `σ̃/η_r` under
+    /// stress control (0 for a jammed run: its flow stopped).
     pub mean_shear_rate: f64,
-    /// Relative viscosity past the transient: σ̃/⟨γ̇⟩ under stress control, ⟨σ⟩/γ̇ under rate
+    /// Time-averaged relative viscosity past the transient: under stress control
+    /// [`crate::output::stress_controlled_viscosity`] of the frames, ⟨σ⟩/γ̇ under rate
     /// control; infinite for a jammed run.
     pub viscosity: f64,
     /// Mean contacts per particle past the transient.
@@ -792,12 +794,14 @@ fn summarize(
         // The flow stopped: its steady state has γ̇ = 0, whatever the frames before it had.
         (0.0, f64::INFINITY)
     } else {
-        let mean_rate = mean(&|r| r.shear_rate);
-        let viscosity = match config.control() {
-            Control::Stress(s) => s / mean_rate,
-            Control::Rate(g) => mean(&|r| r.stress) / g,
-        };
-        (mean_rate, viscosity)
+        match config.control() {
+            Control::Stress(s) => {
+                let viscosity = stress_controlled_viscosity(s, late.iter().map(|r| r.shear_rate));
+                // The time-averaged rate Δγ/Δt, so that η_r = σ̃/rate as on a flow curve.
+                (s / viscosity, viscosity)
+            }
+            Control::Rate(g) => (mean(&|r| r.shear_rate), mean(&|r| r.stress) / g),
+        }
     };
     Ok(RunSummary {
         dir: dir.to_path_buf(),
