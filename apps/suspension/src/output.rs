@@ -127,7 +127,7 @@ impl RheologyRow {
 pub fn stress_controlled_viscosity(stress: f64, rates: impl IntoIterator<Item = f64>) -> f64 {
     let (mut slowness, mut frames) = (0.0, 0usize);
     for rate in rates {
-        if !(rate > 0.0) {
+        if rate.is_nan() || rate <= 0.0 {
             return f64::INFINITY;
         }
         slowness += 1.0 / rate;
