@@ -164,6 +164,22 @@ impl UnionFind {
     }
 }
 
+/// Prefetches node `x` of a lean union-find (nothing when out of range).
+#[inline]
+fn prefetch_node<N>(nodes: &[N], x: u32) {
+    if let Some(node) = nodes.get(x as usize) {
+        crate::prefetch::read(node);
+    }
+}
+
+/// Prefetches the parent node of `x`, read by `parent` from `x`'s node.
+#[inline]
+fn prefetch_node_parent<N>(nodes: &[N], x: u32, parent: impl Fn(&N) -> u32) {
+    if let Some(node) = nodes.get(x as usize) {
+        prefetch_node(nodes, parent(node));
+    }
+}
+
 /// The union-find of a filtration without lattice offsets, packed for speed: a vertex's
 /// 8 bytes hold its parent (or, at a root, its rank; or the mark of a vertex not yet
 /// entered) and its birth as the position in the sorted edges of the edge it entered with
@@ -213,20 +229,14 @@ impl PlainUnionFind {
     /// Hints the memory system that `x` will be looked up soon.
     #[inline]
     pub(crate) fn prefetch(&self, x: u32) {
-        if let Some(node) = self.nodes.get(x as usize) {
-            crate::prefetch::read(node);
-        }
+        prefetch_node(&self.nodes, x);
     }
 
     /// Hints the memory system that the parent of `x` will be looked up soon (`x` itself
     /// should be in cache by now, from an earlier [`PlainUnionFind::prefetch`]).
     #[inline]
     pub(crate) fn prefetch_parent(&self, x: u32) {
-        if let Some(node) = self.nodes.get(x as usize) {
-            if let Some(parent) = self.nodes.get(node.parent as usize) {
-                crate::prefetch::read(parent);
-            }
-        }
+        prefetch_node_parent(&self.nodes, x, |n| n.parent);
     }
 
     /// The root of `x`, halving the path; a vertex not yet entered enters with the edge of
@@ -352,19 +362,13 @@ impl CoverUnionFind {
     /// Hints the memory system that `x` will be looked up soon.
     #[inline]
     pub(crate) fn prefetch(&self, x: u32) {
-        if let Some(node) = self.nodes.get(x as usize) {
-            crate::prefetch::read(node);
-        }
+        prefetch_node(&self.nodes, x);
     }
 
     /// Hints the memory system that the parent of `x` will be looked up soon.
     #[inline]
     pub(crate) fn prefetch_parent(&self, x: u32) {
-        if let Some(node) = self.nodes.get(x as usize) {
-            if let Some(parent) = self.nodes.get(node.parent as usize) {
-                crate::prefetch::read(parent);
-            }
-        }
+        prefetch_node_parent(&self.nodes, x, |n| n.parent);
     }
 
     /// The root of `x` and the offset of `x` relative to it, compressing the path; a vertex
