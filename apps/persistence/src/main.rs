@@ -57,6 +57,9 @@ enum EssentialArg {
 enum Command {
     /// Persistence diagrams of a weighted graph given as CSV (`source,target,weight`, optional
     /// `shift_x,shift_y[,shift_z]`); `-` reads standard input.
+    #[command(
+        after_help = "Example: persistence diagram forces.csv --boundary periodic --triangles -o diagrams.json"
+    )]
     Diagram {
         /// The CSV edge list, or `-` for standard input.
         graph: PathBuf,
@@ -107,6 +110,9 @@ enum Command {
     },
     /// Distance between two diagrams written by `persistence diagram`. Exit status 3: the
     /// distance is infinite (written as "infinity").
+    #[command(
+        after_help = "Example: persistence distance a.json b.json --metric wasserstein --p 2"
+    )]
     Distance {
         /// First diagram file (JSON).
         a: PathBuf,
