@@ -217,11 +217,11 @@ pub struct Config {
     /// Largest non-affine displacement per step (a units). Set directly, or through
     /// `tolerance`; give one of the two.
     pub disp_max: f64,
-    /// Accuracy asked for: the relative error of the time-averaged η_r against the converged
-    /// (step → 0) answer, for example `0.003`. [`Config::set_tolerance`] (and a scene file's
-    /// `tolerance` key) sets `disp_max` from it through the measured error model
-    /// [`disp_max_for_tolerance`] (implicit springs only; the measurements are in
-    /// apps/suspension/docs/tolerance). `run.toml` records both.
+    /// Accuracy asked for: the largest relative error of the time-averaged η_r against the
+    /// converged (step → 0) answer, for example `0.003`. [`Config::set_tolerance`] (and a
+    /// scene file's `tolerance` key) sets the integrator and `disp_max` from it by
+    /// [`scheme_for_tolerance`] (implicit springs only; the measurements are in
+    /// apps/suspension/docs/tolerance and docs/scheme-pairs). `run.toml` records all three.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tolerance: Option<f64>,
     /// Stability cap of the explicit spring integration: `dt ≤ dt_stability / λ`, with λ the
@@ -236,7 +236,7 @@ pub struct Config {
     /// Time integrator: `midpoint` (default, with `disp_max` [`DEFAULT_DISP_MAX`]) or `heun`,
     /// second order with two velocity solves per step (with `implicit_springs` the springs
     /// follow the trapezoidal rule, apps/suspension/docs/model.md, time stepping); or `euler`,
-    /// first order with one solve per step (what a `tolerance` is calibrated for).
+    /// first order with one solve per step (whose error model a `tolerance` uses).
     pub integrator: Integrator,
     /// Verlet skin (a units).
     pub skin: f64,
@@ -347,6 +347,54 @@ pub fn disp_max_for_tolerance(dim: usize, stress: f64, tolerance: f64) -> f64 {
     (tolerance / per_step).min(TOLERANCE_DISP_MAX_CAP[k])
 }
 
+/// The largest relative η_r error measured for the midpoint step at [`DEFAULT_DISP_MAX`]:
+/// paired windows against the converged explicit scheme gave +0.01 % ± 0.11 % (2D φ_A = 0.78,
+/// σ̃ = 10), −0.02 % ± 0.01 % (3D φ = 0.56, σ̃ = 1) and −0.03 % ± 0.07 % (3D σ̃ = 10)
+/// (apps/suspension/docs/scheme-pairs). A tolerance at least this large may run it.
+pub const MIDPOINT_TOLERANCE: f64 = 1e-3;
+
+/// The highest stress at which the midpoint step's error was measured: above it (the
+/// thickened network limits the step whatever the order: at 10⁻² its error was already
+/// several per cent at 3D σ̃ = 10) a tolerance runs Euler by its model.
+pub const MIDPOINT_TOLERANCE_MAX_STRESS: f64 = 10.0;
+
+/// The scheme and step bound that deliver a relative η_r error of at most `tolerance` at the
+/// imposed stress, for the cheaper number of velocity solves per strain (about `1/disp_max`
+/// for Euler, `2/disp_max` for midpoint): the midpoint step at [`DEFAULT_DISP_MAX`] where its
+/// measured error ([`MIDPOINT_TOLERANCE`], up to [`MIDPOINT_TOLERANCE_MAX_STRESS`]) meets the
+/// tolerance and Euler's model would need more solves, Euler by
+/// [`disp_max_for_tolerance`] otherwise. `named` is the integrator the user named: Euler is
+/// then taken as asked; midpoint only where its error is measured to meet the tolerance;
+/// Heun's error was not modelled, so it is refused.
+pub fn scheme_for_tolerance(
+    dim: usize,
+    stress: f64,
+    tolerance: f64,
+    named: Option<Integrator>,
+) -> Result<(Integrator, f64), String> {
+    let euler = disp_max_for_tolerance(dim, stress, tolerance);
+    let midpoint_meets = tolerance >= MIDPOINT_TOLERANCE && stress <= MIDPOINT_TOLERANCE_MAX_STRESS;
+    match named {
+        Some(Integrator::Euler) => Ok((Integrator::Euler, euler)),
+        Some(Integrator::Midpoint) if midpoint_meets => {
+            Ok((Integrator::Midpoint, DEFAULT_DISP_MAX))
+        }
+        Some(Integrator::Midpoint) => Err(format!(
+            "{tolerance} at σ̃ = {stress} is beyond what the midpoint step's error is measured to \
+             meet (a tolerance ≥ {MIDPOINT_TOLERANCE} at σ̃ ≤ {MIDPOINT_TOLERANCE_MAX_STRESS}): \
+             drop the integrator (Euler's model then sets the step), or give disp_max"
+        )),
+        Some(other) => Err(format!(
+            "is calibrated for the euler and midpoint integrators, but the integrator named is \
+             {other}: give disp_max with {other}, or drop the integrator"
+        )),
+        None if midpoint_meets && 2.0 / DEFAULT_DISP_MAX < 1.0 / euler => {
+            Ok((Integrator::Midpoint, DEFAULT_DISP_MAX))
+        }
+        None => Ok((Integrator::Euler, euler)),
+    }
+}
+
 /// Largest φ for which the initial configuration is guaranteed (2D, 3D).
 pub const PHI_MAX_2D: f64 = 0.84;
 /// Largest φ in 3D.
@@ -438,30 +486,23 @@ impl Config {
             .transpose()
     }
 
-    /// Asks for a relative η_r error of `tolerance`: the error model is Euler's, so this
-    /// selects euler and sets `disp_max` by the model for this dimension and stress (set
-    /// `dim` and `stress` first; under rate control, where the stress is not known
-    /// beforehand, `validate` refuses a tolerance). `named` is the integrator the user
-    /// named, if any: another than euler is refused, since the model does not describe it.
+    /// Asks for a relative η_r error of at most `tolerance`: sets the integrator and
+    /// `disp_max` by [`scheme_for_tolerance`] for this dimension and stress (set `dim` and
+    /// `stress` first; under rate control, where the stress is not known beforehand,
+    /// `validate` refuses a tolerance). `named` is the integrator the user named, if any; a
+    /// refused request changes nothing.
     pub fn set_tolerance(
         &mut self,
         tolerance: f64,
         named: Option<Integrator>,
     ) -> Result<(), SimError> {
-        if let Some(other) = named.filter(|&i| i != Integrator::Euler) {
-            return Err(bad(
-                "tolerance",
-                format!(
-                    "is calibrated for the euler integrator, but the integrator named is \
-                     {other}: give disp_max with {other}, or drop the integrator"
-                ),
-            ));
-        }
-        self.integrator = Integrator::Euler;
-        self.tolerance = Some(tolerance);
         if let Some(stress) = self.stress {
-            self.disp_max = disp_max_for_tolerance(self.dim, stress, tolerance);
+            let (integrator, disp_max) = scheme_for_tolerance(self.dim, stress, tolerance, named)
+                .map_err(|m| bad("tolerance", m))?;
+            self.integrator = integrator;
+            self.disp_max = disp_max;
         }
+        self.tolerance = Some(tolerance);
         Ok(())
     }
 
@@ -637,18 +678,6 @@ impl Config {
                      under rate control give disp_max",
                 ));
             };
-            let derived = disp_max_for_tolerance(self.dim, stress, t);
-            if (self.disp_max - derived).abs() > 1e-9 * derived {
-                return Err(bad(
-                    "tolerance",
-                    format!(
-                        "{t} asks for disp_max {derived:e} in {}D, but disp_max is {:e}: set it \
-                         with Config::set_tolerance (or, resuming, it was recorded by a version \
-                         with another error model: resume with that version)",
-                        self.dim, self.disp_max
-                    ),
-                ));
-            }
             if !self.implicit_springs {
                 return Err(bad(
                     "tolerance",
@@ -656,12 +685,16 @@ impl Config {
                      disp_max (and dt_stability) instead",
                 ));
             }
-            if self.integrator != Integrator::Euler {
+            let (_, derived) = scheme_for_tolerance(self.dim, stress, t, Some(self.integrator))
+                .map_err(|m| bad("tolerance", m))?;
+            if (self.disp_max - derived).abs() > 1e-9 * derived {
                 return Err(bad(
                     "tolerance",
                     format!(
-                        "is calibrated for the euler integrator; with {} give disp_max instead",
-                        self.integrator
+                        "{t} asks for disp_max {derived:e} with {} in {}D, but disp_max is {:e}: \
+                         set it with Config::set_tolerance (or, resuming, it was recorded by a \
+                         version with another error model: resume with that version)",
+                        self.integrator, self.dim, self.disp_max
                     ),
                 ));
             }
@@ -780,10 +813,9 @@ mod tests {
                     dim,
                     phi: 0.5,
                     stress: Some(stress),
-                    integrator: Integrator::Euler,
                     ..Config::default()
                 };
-                c.set_tolerance(1e-3, None).unwrap();
+                c.set_tolerance(1e-3, Some(Integrator::Euler)).unwrap();
                 c.validate().unwrap();
                 c.disp_max
             };
@@ -832,6 +864,7 @@ mod tests {
         // A tolerance whose step was not derived from it (set as a bare field) is caught.
         let bare = Config {
             tolerance: Some(3e-3),
+            integrator: Integrator::Euler,
             ..base
         };
         let e = bare.validate().unwrap_err().to_string();
@@ -925,30 +958,45 @@ mod tests {
     }
 
     #[test]
-    fn the_default_is_the_midpoint_step_and_a_tolerance_alone_means_euler() {
+    fn the_default_is_the_midpoint_step_and_a_tolerance_takes_the_cheaper_measured_scheme() {
         let scene = Config::from_toml_str("stress = 10\n").unwrap();
         assert_eq!(
             (scene.integrator, scene.disp_max),
             (Integrator::Midpoint, 3e-3)
         );
-        let asked = Config::from_toml_str("stress = 10\ntolerance = 0.01\n").unwrap();
-        assert_eq!(asked.integrator, Integrator::Euler);
-        asked.validate().unwrap();
-        let named = "stress = 10\ntolerance = 0.01\nintegrator = \"euler\"\n";
+        let chosen = |text: &str| {
+            let c = Config::from_toml_str(text).unwrap();
+            c.validate().unwrap();
+            (c.integrator, c.disp_max)
+        };
+        // 1 % at 2D σ̃ = 10: Euler's model allows 3.9·10⁻³, fewer solves than midpoint's two
+        // per 3·10⁻³.
+        let loose = chosen("stress = 10\ntolerance = 0.01\n");
+        assert_eq!(loose.0, Integrator::Euler);
+        assert!((loose.1 - disp_max_for_tolerance(2, 10.0, 0.01)).abs() < 1e-15);
+        // 0.2 % at 3D σ̃ = 10: Euler would need 4·10⁻⁴; midpoint's measured error meets it.
         assert_eq!(
-            Config::from_toml_str(named).unwrap().disp_max,
-            asked.disp_max
+            chosen("dim = 3\nphi = 0.5\nstress = 10\ntolerance = 0.002\n"),
+            (Integrator::Midpoint, DEFAULT_DISP_MAX)
         );
-        let both = "stress = 10\ntolerance = 0.01\nintegrator = \"midpoint\"\n";
-        let e = Config::from_toml_str(both).unwrap_err().to_string();
-        assert!(
-            e.contains("calibrated for the euler integrator") && e.contains("midpoint"),
-            "{e}"
-        );
+        // Beyond the stresses midpoint was measured at, and below its measured error: Euler.
+        let high = chosen("dim = 3\nphi = 0.5\nstress = 50\ntolerance = 0.002\n");
+        assert_eq!(high.0, Integrator::Euler);
+        let tight = chosen("dim = 3\nphi = 0.5\nstress = 10\ntolerance = 0.0005\n");
+        assert_eq!(tight.0, Integrator::Euler);
+        // Named, an integrator is kept where it can deliver, and refused where it cannot.
+        let named = chosen("stress = 10\ntolerance = 0.01\nintegrator = \"midpoint\"\n");
+        assert_eq!(named, (Integrator::Midpoint, DEFAULT_DISP_MAX));
+        let euler =
+            chosen("dim = 3\nphi = 0.5\nstress = 10\ntolerance = 0.002\nintegrator = \"euler\"\n");
+        assert_eq!(euler.0, Integrator::Euler);
+        let beyond = "stress = 10\ntolerance = 0.0005\nintegrator = \"midpoint\"\n";
+        let e = Config::from_toml_str(beyond).unwrap_err().to_string();
+        assert!(e.contains("midpoint step's error is measured"), "{e}");
     }
 
     #[test]
-    fn a_tolerance_is_refused_with_a_two_stage_integrator() {
+    fn a_tolerance_is_refused_with_heun_and_checked_against_the_integrator() {
         let mut c = Config {
             stress: Some(1.0),
             ..Config::default()
@@ -956,8 +1004,10 @@ mod tests {
         let e = c.set_tolerance(3e-3, Some(Integrator::Heun)).unwrap_err();
         assert!(e.to_string().contains("heun"), "{e}");
         assert_eq!(c.tolerance, None, "a refused tolerance changes nothing");
-        // Set, then the integrator changed behind its back: validate catches it.
+        // Set (Euler, by the cheaper step), then the integrator changed behind its back:
+        // validate catches it.
         c.set_tolerance(3e-3, None).unwrap();
+        assert_eq!(c.integrator, Integrator::Euler);
         c.integrator = Integrator::Midpoint;
         let e = c.validate().unwrap_err().to_string();
         assert!(e.contains("tolerance") && e.contains("midpoint"), "{e}");

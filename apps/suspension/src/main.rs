@@ -184,8 +184,10 @@ struct RunArgs {
     /// Largest non-affine displacement per step (default 3e-3, with the midpoint integrator).
     #[arg(long = "disp-max", conflicts_with = "tolerance")]
     disp_max: Option<f64>,
-    /// Accuracy wanted instead of a step bound: the relative error of the time-averaged η_r,
-    /// e.g. 0.003 (sets disp_max from the measured error model; implicit springs only).
+    /// Accuracy wanted instead of a step bound: the largest relative error of the
+    /// time-averaged η_r, e.g. 0.003. Sets the integrator and disp_max: the cheaper of
+    /// midpoint at 3e-3 (where its measured error meets it) and Euler by its measured error
+    /// model (implicit springs, stress control).
     #[arg(long, allow_negative_numbers = true)]
     tolerance: Option<f64>,
     /// Contact springs by explicit Euler, as the reference simulator (default: implicit, by
@@ -193,7 +195,7 @@ struct RunArgs {
     #[arg(long = "explicit-springs")]
     explicit_springs: bool,
     /// Time integrator: midpoint (default) or heun, second order with two velocity solves per
-    /// step, or euler (first order; the default with --tolerance, whose model is Euler's).
+    /// step, or euler (first order). With --tolerance it is chosen unless named here.
     #[arg(long, value_enum)]
     integrator: Option<Integrator>,
     /// Frames per chunk file (a checkpoint at each chunk).

@@ -383,14 +383,14 @@ fn the_binary_refuses_bad_plans_in_one_line_before_writing_anything() {
         "drag",
         "--out",
     ];
-    // A scene naming the midpoint step, then a tolerance (whose error model is Euler's).
+    // A scene naming the midpoint step, then a tolerance below its measured error.
     let scene = format!("{}.toml", d.display());
     fs::write(&scene, "integrator = \"midpoint\"\n").unwrap();
     let short = ["--particles", "40", "--strain", "0.05", "--transient", "0"];
     for (extra, says) in [
         (
-            &[&short[..], &["--config", &scene, "--tolerance", "0.01"]].concat()[..],
-            "calibrated for the euler integrator, but the integrator named is midpoint",
+            &[&short[..], &["--config", &scene, "--tolerance", "0.0005"]].concat()[..],
+            "beyond what the midpoint step's error is measured to meet",
         ),
         (
             &[&short[..], &["--integrator", "heun", "--tolerance", "0.01"]].concat()[..],
