@@ -15,7 +15,7 @@
 use crate::config::TOLERANCE_RANGE;
 use crate::error::SimError;
 use crate::output::write_atomic;
-use crate::validate::{Measured, Origin, Plan, Point, PointResult, Refusal, Scene};
+use crate::validate::{Measured, Origin, Plan, Point, PointResult, RecordRow, Refusal, Scene};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -472,71 +472,28 @@ pub fn write_reports(
 /// plan (same id, dimension, N, φ and σ̃), once, with a known outcome, a finished one run to
 /// the row's strain. Refused and failed rows count as done too (their message is kept).
 pub fn read_record(plan: &Plan, path: &Path) -> Result<Vec<PointResult>, SimError> {
-    let bad = |line: u64, message: String| SimError::Record {
-        path: path.display().to_string(),
-        line: line as usize,
-        message,
-    };
-    let mut reader = csv::ReaderBuilder::new()
-        .flexible(true)
-        .from_path(path)
-        .map_err(|e| bad(0, e.to_string()))?;
-    let header = reader.headers().map_err(|e| bad(1, e.to_string()))?.clone();
-    let names: Vec<&str> = CSV_HEADER.split(',').collect();
-    if header.iter().ne(names.iter().copied()) {
-        return Err(bad(
-            1,
-            format!("the header is not that of extremes.csv (expected `{CSV_HEADER}`)"),
-        ));
-    }
-    let col = |name: &str| names.iter().position(|n| *n == name).expect("a column");
     let mut out: Vec<PointResult> = Vec::new();
-    for record in reader.records() {
-        let fields =
-            record.map_err(|e| bad(e.position().map_or(0, |p| p.line()), e.to_string()))?;
-        let line = fields.position().map_or(0, |p| p.line());
-        if fields.iter().all(|f| f.trim().is_empty()) {
-            continue;
-        }
-        if fields.len() != names.len() {
-            return Err(bad(
-                line,
-                format!("{} fields, the header has {}", fields.len(), names.len()),
-            ));
-        }
-        let get = |name: &str| fields.get(col(name)).unwrap_or("").trim();
-        let num = |name: &str| -> Result<f64, SimError> {
-            get(name).parse::<f64>().map_err(|_| {
-                bad(
-                    line,
-                    format!("column `{name}`: `{}` is not a number", get(name)),
-                )
-            })
-        };
-        let int = |name: &str| -> Result<u64, SimError> {
-            get(name).parse::<u64>().map_err(|_| {
-                bad(
-                    line,
-                    format!("column `{name}`: `{}` is not a whole number", get(name)),
-                )
-            })
-        };
+    for row in RecordRow::read(path, "extremes.csv", &[CSV_HEADER])? {
+        let line = row.line;
+        let bad = |message: String| row.error(message);
+        let get = |name: &str| row.get(name).unwrap_or("");
+        let num = |name: &str| row.number(name);
+        let int = |name: &str| row.whole(name);
         let id = get("row");
         let Some(point) = plan.points.iter().find(|p| row_id(p) == id).copied() else {
-            return Err(bad(line, format!("`{id}` is not a row of this plan")));
+            return Err(bad(format!("`{id}` is not a row of this plan")));
         };
         let same = int("dim")? as usize == point.dim
             && int("particles")? as usize == point.particles
             && num("phi")? == point.phi
             && num("stress")? == point.stress;
         if !same {
-            return Err(bad(
-                line,
-                format!("`{id}` has another state point than this plan's row"),
-            ));
+            return Err(bad(format!(
+                "`{id}` has another state point than this plan's row"
+            )));
         }
         if out.iter().any(|r| r.point == point) {
-            return Err(bad(line, format!("`{id}` is listed twice")));
+            return Err(bad(format!("`{id}` is listed twice")));
         }
         let (strain, ..) = settings(plan, &point);
         let message = get("message").to_string();
@@ -558,13 +515,10 @@ pub fn read_record(plan: &Plan, path: &Path) -> Result<Vec<PointResult>, SimErro
         match get("outcome") {
             "finished" if (m.strain - strain).abs() <= 1e-9 * strain => {}
             "finished" => {
-                return Err(bad(
-                    line,
-                    format!(
-                        "ran to strain {}, the row runs {strain}: not a finished row of this plan",
-                        m.strain
-                    ),
-                ))
+                return Err(bad(format!(
+                    "ran to strain {}, the row runs {strain}: not a finished row of this plan",
+                    m.strain
+                )))
             }
             "jammed" => m.jammed = true,
             o @ ("refused" | "failed") => {
@@ -574,12 +528,9 @@ pub fn read_record(plan: &Plan, path: &Path) -> Result<Vec<PointResult>, SimErro
                 })
             }
             other => {
-                return Err(bad(
-                    line,
-                    format!(
-                        "column `outcome`: `{other}` is not finished, jammed, refused or failed"
-                    ),
-                ))
+                return Err(bad(format!(
+                    "column `outcome`: `{other}` is not finished, jammed, refused or failed"
+                )))
             }
         }
         out.push(PointResult {

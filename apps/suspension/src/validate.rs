@@ -354,147 +354,71 @@ pub fn read_record(plan: &Plan, path: &Path) -> Result<Vec<PointResult>, SimErro
     if plan.extremes {
         return crate::extremes::read_record(plan, path);
     }
-    let bad = |line: u64, message: String| SimError::Record {
-        path: path.display().to_string(),
-        line: line as usize,
-        message,
-    };
-    let file = std::fs::File::open(path).map_err(|e| SimError::io(path, e))?;
-    let mut reader = csv::ReaderBuilder::new()
-        .flexible(true)
-        .from_reader(std::io::BufReader::new(file));
-    let header = reader.headers().map_err(|e| bad(1, e.to_string()))?.clone();
-    let header: Vec<&str> = header.iter().collect();
-    let current: Vec<&str> = CSV_HEADER.trim_end().split(',').collect();
+    let current = CSV_HEADER.trim_end();
     // The header before the outcome column: every row of such a record ran to its end.
-    let before_outcome = &current[..current.len() - 1];
-    if header != current && header != before_outcome {
-        return Err(bad(
-            1,
-            format!(
-                "the header is not that of validate.csv (expected `{}`)",
-                CSV_HEADER.trim_end()
-            ),
-        ));
-    }
-    let names = header;
+    let before_outcome = current.trim_end_matches(",outcome");
     let mut out: Vec<PointResult> = Vec::new();
-    for record in reader.records() {
-        let record =
-            record.map_err(|e| bad(e.position().map_or(0, |p| p.line()), e.to_string()))?;
-        let line = record.position().map_or(0, |p| p.line());
-        let fields: Vec<&str> = record.iter().collect();
-        if fields.iter().all(|f| f.trim().is_empty()) {
-            continue;
-        }
-        if fields.len() != names.len() {
-            return Err(bad(
-                line,
-                format!("{} fields, the header has {}", fields.len(), names.len()),
-            ));
-        }
-        // A jammed point's viscosity is `inf` and its averages may be `NaN`, as `csv`
-        // writes them (the checks skip them); the point and its strain must be finite.
-        let value = |i: usize, finite: bool| -> Result<f64, SimError> {
-            fields[i]
-                .trim()
-                .parse::<f64>()
-                .ok()
-                .filter(|v| !finite || v.is_finite())
-                .ok_or_else(|| {
-                    let what = if finite {
-                        "a finite number"
-                    } else {
-                        "a number"
-                    };
-                    bad(
-                        line,
-                        format!("column `{}`: `{}` is not {what}", names[i], fields[i]),
-                    )
-                })
-        };
-        let num = |i: usize| value(i, true);
-        let measure = |i: usize| value(i, false);
-        let int = |i: usize| -> Result<u64, SimError> {
-            fields[i].trim().parse::<u64>().map_err(|_| {
-                bad(
-                    line,
-                    format!(
-                        "column `{}`: `{}` is not a whole number",
-                        names[i], fields[i]
-                    ),
-                )
-            })
-        };
+    for row in RecordRow::read(path, "validate.csv", &[current, before_outcome])? {
+        let line = row.line;
+        let bad = |message: String| row.error(message);
         let point = Point {
-            dim: int(0)? as usize,
-            particles: int(1)? as usize,
-            phi: num(2)?,
-            stress: num(3)?,
+            dim: row.whole("dim")? as usize,
+            particles: row.whole("particles")? as usize,
+            phi: row.finite("phi")?,
+            stress: row.finite("stress")?,
             scene: Scene::default(),
         };
         if !plan.points.contains(&point) {
-            return Err(bad(
-                line,
-                format!(
-                    "{}D N = {} φ = {} σ̃ = {} is not a point of this plan",
-                    point.dim, point.particles, point.phi, point.stress
-                ),
-            ));
+            return Err(bad(format!(
+                "{}D N = {} φ = {} σ̃ = {} is not a point of this plan",
+                point.dim, point.particles, point.phi, point.stress
+            )));
         }
         if out.iter().any(|r| r.point == point) {
-            return Err(bad(line, "the point is listed twice".into()));
+            return Err(bad("the point is listed twice".into()));
         }
-        let jammed = match fields.get(14).map(|f| f.trim()) {
+        let jammed = match row.get("outcome") {
             None | Some("finished") => false,
             Some("jammed") => true,
             Some(other) => {
-                return Err(bad(
-                    line,
-                    format!("column `outcome`: `{other}` is neither `finished` nor `jammed`"),
-                ))
+                return Err(bad(format!(
+                    "column `outcome`: `{other}` is neither `finished` nor `jammed`"
+                )))
             }
         };
+        // A jammed point's viscosity is `inf` and its averages may be `NaN`, as `csv`
+        // writes them (the checks skip them); the point and its strain must be finite.
         let measured = Measured {
-            viscosity: measure(4)?,
-            shear_rate: measure(5)?,
-            frictional_fraction: measure(6)?,
-            contacts_per_particle: measure(7)?,
-            mean_overlap: measure(8)?,
-            max_overlap: measure(9)?,
-            steps: int(10)?,
-            strain: num(11)?,
-            wall_seconds: num(12)?,
+            viscosity: row.number("viscosity")?,
+            shear_rate: row.number("shear_rate")?,
+            frictional_fraction: row.number("frictional_fraction")?,
+            contacts_per_particle: row.number("contacts_per_particle")?,
+            mean_overlap: row.number("mean_overlap")?,
+            max_overlap: row.number("max_overlap")?,
+            steps: row.whole("steps")?,
+            strain: row.finite("strain")?,
+            wall_seconds: row.finite("wall_seconds")?,
             jammed,
             ..Measured::nan(f64::NAN)
         };
         if jammed {
             if measured.viscosity != f64::INFINITY {
-                return Err(bad(
-                    line,
-                    format!(
-                        "a jammed point with viscosity `{}`: a jammed point's is `inf`",
-                        fields[4]
-                    ),
-                ));
+                return Err(bad(format!(
+                    "a jammed point with viscosity `{}`: a jammed point's is `inf`",
+                    row.get("viscosity").unwrap_or("")
+                )));
             }
             if measured.strain > plan.strain * (1.0 + 1e-9) {
-                return Err(bad(
-                    line,
-                    format!(
-                        "jammed at strain {}, beyond the plan's {}: not a point of this plan",
-                        measured.strain, plan.strain
-                    ),
-                ));
+                return Err(bad(format!(
+                    "jammed at strain {}, beyond the plan's {}: not a point of this plan",
+                    measured.strain, plan.strain
+                )));
             }
         } else if (measured.strain - plan.strain).abs() > 1e-9 * plan.strain {
-            return Err(bad(
-                line,
-                format!(
-                    "ran to strain {}, the plan runs {}: not a finished point of this plan",
-                    measured.strain, plan.strain
-                ),
-            ));
+            return Err(bad(format!(
+                "ran to strain {}, the plan runs {}: not a finished point of this plan",
+                measured.strain, plan.strain
+            )));
         }
         out.push(PointResult {
             point,
@@ -713,6 +637,112 @@ pub fn checks(plan: &Plan, results: &[PointResult]) -> Vec<Check> {
         }
     }
     out
+}
+
+/// One data row of a record CSV (`validate.csv`, `extremes.csv`), its fields read by column
+/// name with errors that name the file, the line and the column.
+pub(crate) struct RecordRow<'a> {
+    path: &'a Path,
+    names: std::rc::Rc<Vec<String>>,
+    fields: csv::StringRecord,
+    /// The row's line in the file (1-based).
+    pub line: u64,
+}
+
+impl<'a> RecordRow<'a> {
+    /// The rows of `path`, whose header must be one of `headers` (comma-separated): blank
+    /// rows are skipped, a row with another number of fields than the header is an error.
+    pub(crate) fn read(
+        path: &'a Path,
+        what: &str,
+        headers: &[&str],
+    ) -> Result<Vec<RecordRow<'a>>, SimError> {
+        let bad = |line: u64, message: String| SimError::Record {
+            path: path.display().to_string(),
+            line: line as usize,
+            message,
+        };
+        let file = std::fs::File::open(path).map_err(|e| SimError::io(path, e))?;
+        let mut reader = csv::ReaderBuilder::new()
+            .flexible(true)
+            .from_reader(std::io::BufReader::new(file));
+        let header = reader.headers().map_err(|e| bad(1, e.to_string()))?.clone();
+        let names: Vec<String> = header.iter().map(str::to_string).collect();
+        if !headers.iter().any(|h| h.split(',').eq(header.iter())) {
+            return Err(bad(
+                1,
+                format!(
+                    "the header is not that of {what} (expected `{}`)",
+                    headers[0]
+                ),
+            ));
+        }
+        let names = std::rc::Rc::new(names);
+        let mut rows = Vec::new();
+        for record in reader.records() {
+            let fields =
+                record.map_err(|e| bad(e.position().map_or(0, |p| p.line()), e.to_string()))?;
+            let line = fields.position().map_or(0, |p| p.line());
+            if fields.iter().all(|f| f.trim().is_empty()) {
+                continue;
+            }
+            if fields.len() != names.len() {
+                return Err(bad(
+                    line,
+                    format!("{} fields, the header has {}", fields.len(), names.len()),
+                ));
+            }
+            rows.push(RecordRow {
+                path,
+                names: names.clone(),
+                fields,
+                line,
+            });
+        }
+        Ok(rows)
+    }
+
+    /// An error at this row.
+    pub(crate) fn error(&self, message: String) -> SimError {
+        SimError::Record {
+            path: self.path.display().to_string(),
+            line: self.line as usize,
+            message,
+        }
+    }
+
+    /// The trimmed field of column `name`, `None` where the header has no such column.
+    pub(crate) fn get(&self, name: &str) -> Option<&str> {
+        let k = self.names.iter().position(|n| n == name)?;
+        self.fields.get(k).map(str::trim)
+    }
+
+    fn parse<T: std::str::FromStr>(&self, name: &str, what: &str) -> Result<T, SimError> {
+        let text = self.get(name).unwrap_or("");
+        text.parse::<T>()
+            .map_err(|_| self.error(format!("column `{name}`: `{text}` is not {what}")))
+    }
+
+    /// Column `name` as a number (`inf` and `NaN` included).
+    pub(crate) fn number(&self, name: &str) -> Result<f64, SimError> {
+        self.parse(name, "a number")
+    }
+
+    /// Column `name` as a finite number.
+    pub(crate) fn finite(&self, name: &str) -> Result<f64, SimError> {
+        let v: f64 = self.parse(name, "a finite number")?;
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            let text = self.get(name).unwrap_or("");
+            Err(self.error(format!("column `{name}`: `{text}` is not a finite number")))
+        }
+    }
+
+    /// Column `name` as a whole number.
+    pub(crate) fn whole(&self, name: &str) -> Result<u64, SimError> {
+        self.parse(name, "a whole number")
+    }
 }
 
 const CSV_HEADER: &str = "dim,particles,phi,stress,viscosity,shear_rate,frictional_fraction,\
