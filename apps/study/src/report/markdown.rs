@@ -51,6 +51,7 @@ pub(super) fn write_markdown(
     );
     let _ = writeln!(s, "- **State points**: {} complete.\n", points.len());
     if !points.is_empty() {
+        s.push_str("Means ± standard errors (block averaging over the correlated frames).\n\n");
         s.push_str("| d | φ | N | σ̃ | frames averaged | η_r | τ0 (periodic) | τ1 (periodic) | τ1 (open) |\n|---|---|---|---|---|---|---|---|---|\n");
         let mut ps: Vec<&PointData> = points.iter().collect();
         ps.sort_by(|a, b| {
@@ -72,23 +73,26 @@ pub(super) fn write_markdown(
                     .map_or(0, |c| c.frames),
                 a.rheology
                     .as_ref()
-                    .and_then(|r| r.eta_r)
-                    .map_or("–".into(), |e| format!("{e:.2}")),
+                    .map_or("–".into(), |r| match (r.eta_r, r.eta_r_err) {
+                        (Some(e), Some(err)) => format!("{e:.2} ± {err:.2}"),
+                        (Some(e), None) => format!("{e:.2}"),
+                        _ => "–".into(),
+                    }),
                 a.get(
                     graph_persistence::Boundary::Periodic,
                     crate::network::Measure::Tau0
                 )
-                .show(2),
+                .show_error(2),
                 a.get(
                     graph_persistence::Boundary::Periodic,
                     crate::network::Measure::Tau1
                 )
-                .show(2),
+                .show_error(2),
                 a.get(
                     graph_persistence::Boundary::Open,
                     crate::network::Measure::Tau1
                 )
-                .show(2),
+                .show_error(2),
             );
         }
         s.push('\n');

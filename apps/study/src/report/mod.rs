@@ -162,6 +162,7 @@ pub fn collect(dir: &Path) -> Result<(Vec<PointData>, Vec<String>), ReportError>
                 continue;
             }
         };
+        let mut pending = 0usize;
         for p in &sweep.manifest.points {
             let pd = sweep.point_dir(p);
             match sweep.status(p) {
@@ -171,6 +172,10 @@ pub fn collect(dir: &Path) -> Result<(Vec<PointData>, Vec<String>), ReportError>
                         "point {} {m} (η_r infinite): no steady state, left out of the figures",
                         pd.display()
                     ));
+                    continue;
+                }
+                PointStatus::Pending => {
+                    pending += 1;
                     continue;
                 }
                 other => {
@@ -199,6 +204,13 @@ pub fn collect(dir: &Path) -> Result<(Vec<PointData>, Vec<String>), ReportError>
                     crate::with_causes(&e)
                 )),
             }
+        }
+        if pending > 0 {
+            notes.push(format!(
+                "{pending} of the {} points of sweep {} not started yet: left out",
+                sweep.manifest.points.len(),
+                sd.display()
+            ));
         }
     }
     Ok((points, notes))

@@ -33,19 +33,14 @@ pub(super) fn fig1_flow_curves(
                 .and_then(|r| r.eta_r)
                 .unwrap_or(f64::NAN)
         };
-        let gdot = |p: &PointData| {
+        // The time-averaged rate Δγ/Δt = σ̃/η_r, the one η_r is the viscosity of.
+        let gdot = |p: &PointData| p.point.stress / eta(p) / p.force_factor();
+        let eta_err = |p: &PointData| {
             p.averages
                 .rheology
                 .as_ref()
-                .map_or(f64::NAN, |r| r.shear_rate.m())
-                / p.force_factor()
-        };
-        // η_r = σ̃/⟨γ̇⟩: its spread from the spread of γ̇ to first order.
-        let eta_err = |p: &PointData| {
-            let r = p.averages.rheology.as_ref();
-            let g = r.map_or(f64::NAN, |r| r.shear_rate.m());
-            let sg = r.map_or(f64::NAN, |r| r.shear_rate.s());
-            p.point.stress * sg / (g * g)
+                .and_then(|r| r.eta_r_err)
+                .unwrap_or(f64::NAN)
         };
         rate.push(Series {
             label: group_label(k),
@@ -70,7 +65,7 @@ pub(super) fn fig1_flow_curves(
         anyhow::bail!("no point has a rheology series (rheology.csv / data_*)");
     }
     let fig = Panels {
-        title: "Flow curves: relative viscosity η_r (stress-controlled: η_r = σ̃ / mean shear rate)"
+        title: "Flow curves: relative viscosity η_r (stress-controlled: the time average σ̃ Δt/Δγ)"
             .into(),
         grid: (1, 2),
         panel_size: (720, 560),
@@ -100,9 +95,10 @@ pub(super) fn fig1_flow_curves(
         "1",
         "fig1_flow_curves",
         format!(
-            "Flow curves: η_r = σ̃/⟨γ̇/γ̇0⟩ against the mean shear rate (left) and the imposed stress \
-             (right), one curve per (dimension, φ, N); error bars: first-order spread of η_r from the \
-             standard deviation of γ̇ over frames. {}",
+            "Flow curves: η_r, the time average σ̃ Δt/Δγ = σ̃⟨1/γ̇⟩ over the frames past the \
+             transient, against the time-averaged shear rate σ̃/η_r (left) and the imposed stress \
+             (right), one curve per (dimension, φ, N); error bars: standard error of η_r from block \
+             averaging over the correlated frames. {}",
             provenance(&used)
         ),
     )])
