@@ -477,16 +477,14 @@ pub fn read_record(plan: &Plan, path: &Path) -> Result<Vec<PointResult>, SimErro
         let line = row.line;
         let bad = |message: String| row.error(message);
         let get = |name: &str| row.get(name).unwrap_or("");
-        let num = |name: &str| row.number(name);
-        let int = |name: &str| row.whole(name);
         let id = get("row");
         let Some(point) = plan.points.iter().find(|p| row_id(p) == id).copied() else {
             return Err(bad(format!("`{id}` is not a row of this plan")));
         };
-        let same = int("dim")? as usize == point.dim
-            && int("particles")? as usize == point.particles
-            && num("phi")? == point.phi
-            && num("stress")? == point.stress;
+        let same = row.whole("dim")? as usize == point.dim
+            && row.whole("particles")? as usize == point.particles
+            && row.number("phi")? == point.phi
+            && row.number("stress")? == point.stress;
         if !same {
             return Err(bad(format!(
                 "`{id}` has another state point than this plan's row"
@@ -498,17 +496,17 @@ pub fn read_record(plan: &Plan, path: &Path) -> Result<Vec<PointResult>, SimErro
         let (strain, ..) = settings(plan, &point);
         let message = get("message").to_string();
         let mut m = Measured {
-            viscosity: num("viscosity")?,
+            viscosity: row.number("viscosity")?,
             shear_rate: f64::NAN,
-            frictional_fraction: num("frictional_fraction")?,
-            contacts_per_particle: num("contacts_per_particle")?,
-            mean_overlap: num("mean_overlap")?,
-            max_overlap: num("max_overlap")?,
-            steps: int("steps")?,
-            strain: num("strain")?,
-            wall_seconds: num("wall_seconds")?,
-            balance: Some(num("balance_residual")?).filter(|b| !b.is_nan()),
-            kn: num("kn")?,
+            frictional_fraction: row.number("frictional_fraction")?,
+            contacts_per_particle: row.number("contacts_per_particle")?,
+            mean_overlap: row.number("mean_overlap")?,
+            max_overlap: row.number("max_overlap")?,
+            steps: row.whole("steps")?,
+            strain: row.number("strain")?,
+            wall_seconds: row.number("wall_seconds")?,
+            balance: Some(row.number("balance_residual")?).filter(|b| !b.is_nan()),
+            kn: row.number("kn")?,
             ..Measured::nan(f64::NAN)
         };
         m.shear_rate = point.stress / m.viscosity;

@@ -444,9 +444,7 @@ fn report(s: &RunSummary, transient: f64) -> Result<ExitCode> {
 fn resume_dir(dir: &Path, opts: &suspension::RunOptions) -> Result<(RunSummary, f64)> {
     let summary = suspension::resume_with(dir, opts)
         .with_context(|| format!("resuming {}", dir.display()))?;
-    let text = std::fs::read_to_string(suspension::folder::RunFolder::new(dir).run_toml())
-        .with_context(|| format!("reading {}", dir.display()))?;
-    let transient = Config::from_run_toml(&text)?.transient;
+    let transient = suspension::folder::RunFolder::new(dir).config()?.transient;
     Ok((summary, transient))
 }
 

@@ -228,7 +228,7 @@ pub fn run_with(
     opts: &RunOptions,
 ) -> Result<RunSummary, SimError> {
     config.validate()?;
-    if RunFolder::new(out_dir).run_toml().exists() {
+    if RunFolder::new(out_dir).is_started() {
         return Err(SimError::RunDir {
             path: out_dir.display().to_string(),
             message: "already holds a run (run.toml exists): use `suspension resume` or another \
@@ -261,17 +261,15 @@ fn start_fresh<S: Space>(
     hash: u64,
     opts: &RunOptions,
 ) -> Result<RunSummary, SimError> {
+    let folder = RunFolder::new(dir);
     if let Some(text) = run_toml {
         fs::create_dir_all(dir).map_err(|e| SimError::io(dir, e))?;
-        write_atomic(&RunFolder::new(dir).run_toml(), text.as_bytes())?;
+        write_atomic(&folder.run_toml(), text.as_bytes())?;
     }
-    frames_io::remove_chunks_from(&RunFolder::new(dir).frames_dir(), 0)
+    frames_io::remove_chunks_from(&folder.frames_dir(), 0)
         .map_err(|e| SimError::Frames(e.to_string()))?;
-    write_atomic(
-        &RunFolder::new(dir).rheology_csv(),
-        RheologyRow::header().as_bytes(),
-    )?;
-    let _ = fs::remove_file(RunFolder::new(dir).checkpoint());
+    write_atomic(&folder.rheology_csv(), RheologyRow::header().as_bytes())?;
+    let _ = fs::remove_file(folder.checkpoint());
     let session = Session {
         hash,
         frames: 0,
@@ -470,7 +468,7 @@ fn checkpoint_balance_dim<S: Space>(config: &Config, dir: &Path) -> Result<Optio
 
 /// Where the run in `dir` stands (reads `run.toml` and the checkpoint only).
 pub fn run_status(dir: &Path) -> Result<RunStatus, SimError> {
-    if !RunFolder::new(dir).run_toml().exists() {
+    if !RunFolder::new(dir).is_started() {
         return Ok(RunStatus::Absent);
     }
     let (config, _) = read_run_toml(dir)?;
@@ -636,8 +634,8 @@ fn drive<S: Space>(
         max_wall: opts.max_wall.or(config.max_wall),
         halt_at_step: opts.stop_after_steps,
     };
-    let frames_dir = RunFolder::new(dir).frames_dir();
-    let rheo_path = RunFolder::new(dir).rheology_csv();
+    let folder = RunFolder::new(dir);
+    let (frames_dir, rheo_path) = (folder.frames_dir(), folder.rheology_csv());
     let mut rheo = std::io::BufWriter::new(
         fs::OpenOptions::new()
             .append(true)
@@ -751,9 +749,10 @@ fn drive<S: Space>(
 /// `DIR/lfdem/par_run.dat` and `int_run.dat`, written into a temporary folder and renamed, so
 /// a folder under the final name is always complete.
 fn write_lfdem(dir: &Path) -> Result<(), SimError> {
-    let frames = frames_io::read_run(&RunFolder::new(dir).frames_dir()).map_err(frames_err)?;
+    let folder = RunFolder::new(dir);
+    let frames = frames_io::read_run(&folder.frames_dir()).map_err(frames_err)?;
     let tmp = dir.join(format!("{LFDEM_SUBDIR}.tmp"));
-    let done = RunFolder::new(dir).lfdem_dir();
+    let done = folder.lfdem_dir();
     let lfdem_err = |e: &dyn std::fmt::Display| SimError::Frames(format!("LF_DEM output: {e}"));
     if tmp.exists() {
         std::fs::remove_dir_all(&tmp).map_err(|e| lfdem_err(&e))?;
