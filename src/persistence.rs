@@ -834,9 +834,8 @@ fn plain(
     drop(loop_ranks);
     debug_assert!(d1.is_sorted_by(|a, b| pair_order(a, b, sign).is_le()));
 
-    let mut result = elder.persistence(options, uf.entered_births(), [d0, d1], None);
-    (result.vertices, result.excluded_edges, result.cut_edges) = (n, excluded_edges, cut_edges);
-    Ok(result)
+    let counts = (n, excluded_edges, cut_edges);
+    Ok(elder.persistence(options, uf.entered_births(), [d0, d1], counts, None))
 }
 
 /// [`plain`] for the periodic quotient (no triangles, no cycles, no explicit vertex values):
@@ -964,9 +963,8 @@ fn plain_periodic(
     drop(loop_ranks);
 
     let spanning = Some(span.finish());
-    let mut result = elder.persistence(options, uf.entered_births(), [d0, d1], spanning);
-    (result.vertices, result.excluded_edges) = (n, excluded_edges);
-    Ok(result)
+    let counts = (n, excluded_edges, 0);
+    Ok(elder.persistence(options, uf.entered_births(), [d0, d1], counts, spanning))
 }
 
 /// Marks a shifted edge's sort record in [`plain_periodic`] (on its first endpoint).
@@ -1001,13 +999,14 @@ impl<'a, P> Elder<'a, P> {
     }
 
     /// A lean path's result: dimensions 0 and 1 over all the sorted edges, no triangles, its
-    /// end from the last edge and the `births` of the vertices that entered. The caller fills
-    /// in the vertex count and the edges it left out.
+    /// end from the last edge and the `births` of the vertices that entered; `counts` are the
+    /// vertices, the edges beyond the floor (or ceiling) and the edges cut by the boundary.
     fn persistence(
         &self,
         options: &Options,
         births: impl Iterator<Item = u32>,
         [d0, d1]: [Vec<PersistencePair>; 2],
+        (vertices, excluded_edges, cut_edges): (usize, usize, usize),
         spanning: Option<Spanning>,
     ) -> Persistence {
         let end = filtration_end(options, || {
@@ -1018,10 +1017,10 @@ impl<'a, P> Elder<'a, P> {
             order: options.order,
             boundary: options.boundary,
             end,
-            vertices: 0,
+            vertices,
             edges: self.sorted.len(),
-            excluded_edges: 0,
-            cut_edges: 0,
+            excluded_edges,
+            cut_edges,
             triangles: 0,
             diagrams: vec![
                 Diagram {
