@@ -787,10 +787,10 @@ mod tests {
                 dim,
                 phi: 0.5,
                 stress: Some(1.0),
-                integrator: Integrator::Euler,
                 ..Config::default()
             };
-            c.set_tolerance(per_step * 2e-3, None).unwrap();
+            c.set_tolerance(per_step * 2e-3, Some(Integrator::Euler))
+                .unwrap();
             c.validate().unwrap();
             assert!((c.disp_max - 2e-3).abs() < 1e-15, "{dim}D");
             let text = format!(
@@ -875,10 +875,9 @@ mod tests {
     fn run_toml_records_the_tolerance_and_the_step_it_set() {
         let mut c = Config {
             stress: Some(1.0),
-            integrator: Integrator::Euler,
             ..Config::default()
         };
-        c.set_tolerance(3e-3, None).unwrap();
+        c.set_tolerance(3e-3, Some(Integrator::Euler)).unwrap();
         let c = c.resolved();
         let text = c.to_run_toml().unwrap();
         assert!(text.contains("tolerance = 0.003"), "{text}");
