@@ -1,36 +1,58 @@
 //! Persistence diagrams as plain data.
 //!
-//! An essential point (a class that never dies) has `death: None`: the filtration's end is
+//! An essential point (a class that never dies) has no death ([`PersistencePair::death`] is `None`): the filtration's end is
 //! recorded once, on the [`Diagram`], rather than smuggled into every point as a magic number.
 
 use serde::{Deserialize, Serialize};
 
 /// One point of a persistence diagram.
 ///
-/// A point is 48 bytes and allocates nothing unless `cycles` are asked for: the winding
-/// vector is stored inline, the representative cycles behind one optional box, so the
-/// millions of points of a large graph cost little to build. In JSON the winding and the
-/// cycles are plain optional keys of the point.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// A point is 32 bytes and allocates nothing unless it winds or `cycles` are asked for: a
+/// non-zero winding and the representative cycles live behind one optional box, so the
+/// millions of points of a large graph cost little to build, hold and drop. In JSON the
+/// winding and the cycles are plain optional keys of the point.
+#[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(try_from = "PairRecord", into = "PairRecord")]
 pub struct PersistencePair {
     /// Filtration value at which the class is born.
     pub birth: f64,
-    /// Filtration value at which it dies; `None` for an essential class.
-    pub death: Option<f64>,
-    /// Winding vector, its first `winding_dim` components (0: none attached).
-    winding: [i32; 3],
+    /// Filtration value at which it dies, or [`ESSENTIAL`] (see [`PersistencePair::death`]).
+    /// A plain `f64` rather than an `Option` keeps the point at 32 bytes.
+    death: f64,
+    /// Components of the winding vector (0: none attached; its values, when not all zero,
+    /// are in `extras`).
     winding_dim: u8,
-    cycles: Option<Box<PairCycles>>,
+    extras: Option<Box<PairExtras>>,
 }
 
-/// The representative cycles of a point, when asked for.
+/// Points are equal when everything they report is (an essential death is a NaN inside).
+impl PartialEq for PersistencePair {
+    fn eq(&self, other: &Self) -> bool {
+        self.birth == other.birth
+            && self.death() == other.death()
+            && self.winding() == other.winding()
+            && self.cycle() == other.cycle()
+            && self.cycle_directions() == other.cycle_directions()
+            && self.death_cycle() == other.death_cycle()
+    }
+}
+
+/// What few points carry: a non-zero winding, the representative cycles.
 #[derive(Clone, Debug, Default, PartialEq)]
-struct PairCycles {
+struct PairExtras {
+    winding: [i32; 3],
     cycle: Option<Vec<usize>>,
     cycle_directions: Option<Vec<i8>>,
     death_cycle: Option<Vec<usize>>,
 }
+
+/// The death stored for an essential class: a NaN whose payload no arithmetic produces (a
+/// NaN computed from numbers has none), so a NaN death given to [`PersistencePair::new`]
+/// stays a NaN death, for the caller's checks to find.
+const ESSENTIAL: f64 = f64::from_bits(0x7ff8_0000_0000_e55e);
+
+/// The winding a loop that does not wind reports.
+const NO_WINDING: [i32; 3] = [0; 3];
 
 /// The serialised form of a point: birth, death and the optional keys.
 #[derive(Clone, Serialize, Deserialize)]
@@ -59,14 +81,14 @@ impl TryFrom<PairRecord> for PersistencePair {
             p.set_cycle(c);
         }
         if let Some(d) = r.cycle_directions {
-            let cycles = p.cycles_mut();
-            if cycles.cycle.as_ref().map(Vec::len) != Some(d.len()) {
+            let extras = p.extras_mut();
+            if extras.cycle.as_ref().map(Vec::len) != Some(d.len()) {
                 return Err("cycle_directions must have one entry per edge of cycle".into());
             }
             if d.iter().any(|&x| x != 1 && x != -1) {
                 return Err("cycle_directions holds 1 or -1 per edge".into());
             }
-            cycles.cycle_directions = Some(d);
+            extras.cycle_directions = Some(d);
         }
         if let Some(c) = r.death_cycle {
             p.set_death_cycle(c);
@@ -78,10 +100,11 @@ impl TryFrom<PairRecord> for PersistencePair {
 impl From<PersistencePair> for PairRecord {
     fn from(p: PersistencePair) -> Self {
         let winding = p.winding().map(<[i32]>::to_vec);
-        let c = p.cycles.map(|b| *b).unwrap_or_default();
+        let death = p.death();
+        let c = p.extras.map(|b| *b).unwrap_or_default();
         PairRecord {
             birth: p.birth,
-            death: p.death,
+            death,
             winding,
             cycle: c.cycle,
             cycle_directions: c.cycle_directions,
@@ -91,26 +114,43 @@ impl From<PersistencePair> for PairRecord {
 }
 
 impl PersistencePair {
-    /// A bare point with no winding or cycle attached.
+    /// A bare point with no winding or cycle attached; `death` is `None` for an essential
+    /// class.
     pub fn new(birth: f64, death: Option<f64>) -> Self {
         PersistencePair {
             birth,
-            death,
-            winding: [0; 3],
+            death: death.unwrap_or(ESSENTIAL),
             winding_dim: 0,
-            cycles: None,
+            extras: None,
         }
     }
 
-    fn cycles_mut(&mut self) -> &mut PairCycles {
-        self.cycles.get_or_insert_with(Default::default)
+    /// Filtration value at which the class dies; `None` for an essential class.
+    pub fn death(&self) -> Option<f64> {
+        (!self.is_essential()).then_some(self.death)
+    }
+
+    /// Closes an essential class at `end` (the filtration's end); a point that dies keeps
+    /// its death.
+    pub fn close_at(&mut self, end: f64) {
+        if self.is_essential() {
+            self.death = end;
+        }
+    }
+
+    fn extras_mut(&mut self) -> &mut PairExtras {
+        self.extras.get_or_insert_with(Default::default)
     }
 
     /// Periodic quotient only, dimension 1: the loop's winding vector. Non-zero only for a
     /// loop that winds (its birth enlarges its component's winding lattice): then the sum of
     /// lattice shifts around its representative cycle. All zeros for every other loop.
     pub fn winding(&self) -> Option<&[i32]> {
-        (self.winding_dim > 0).then(|| &self.winding[..self.winding_dim as usize])
+        let dim = self.winding_dim as usize;
+        (dim > 0).then(|| match &self.extras {
+            Some(e) => &e.winding[..dim],
+            None => &NO_WINDING[..dim],
+        })
     }
 
     /// With `cycles` on, dimension 1: input indices of the edges of a representative cycle
@@ -119,36 +159,42 @@ impl PersistencePair {
     /// winding. A walk may pass a vertex more than once when the loop's contractible
     /// representative must (it then goes round some earlier loops backwards).
     pub fn cycle(&self) -> Option<&[usize]> {
-        self.cycles.as_ref()?.cycle.as_deref()
+        self.extras.as_ref()?.cycle.as_deref()
     }
 
     /// With `cycles` on: one entry per edge of [`PersistencePair::cycle`], `1` when the walk
     /// goes from the edge's first endpoint to its second (its shift counts positively), `-1`
     /// against.
     pub fn cycle_directions(&self) -> Option<&[i8]> {
-        self.cycles.as_ref()?.cycle_directions.as_deref()
+        self.extras.as_ref()?.cycle_directions.as_deref()
     }
 
     /// With `cycles` and triangles on, for a loop that dies: edges of a cycle still
     /// non-trivial just before its death.
     pub fn death_cycle(&self) -> Option<&[usize]> {
-        self.cycles.as_ref()?.death_cycle.as_deref()
+        self.extras.as_ref()?.death_cycle.as_deref()
     }
 
-    /// Attaches a winding vector of 1 to 3 components.
+    /// Attaches a winding vector of 1 to 3 components. A zero vector allocates nothing.
     pub fn set_winding(&mut self, winding: &[i32]) -> Result<(), WindingLengthError> {
         let n = winding.len();
         if !(1..=3).contains(&n) {
             return Err(WindingLengthError(n));
         }
-        self.winding[..n].copy_from_slice(winding);
+        let mut stored = NO_WINDING;
+        stored[..n].copy_from_slice(winding);
+        if stored != NO_WINDING {
+            self.extras_mut().winding = stored;
+        } else if let Some(e) = &mut self.extras {
+            e.winding = NO_WINDING;
+        }
         self.winding_dim = n as u8;
         Ok(())
     }
 
     /// Attaches a representative cycle at birth (edge indices, without directions).
     pub fn set_cycle(&mut self, cycle: Vec<usize>) {
-        let c = self.cycles_mut();
+        let c = self.extras_mut();
         c.cycle = Some(cycle);
         c.cycle_directions = None;
     }
@@ -156,24 +202,24 @@ impl PersistencePair {
     /// Attaches a representative cycle at birth as a closed walk: `(edge, direction)` pairs,
     /// direction `1` from the edge's first endpoint to its second and `-1` against.
     pub fn set_cycle_walk(&mut self, walk: Vec<(usize, i8)>) {
-        let c = self.cycles_mut();
+        let c = self.extras_mut();
         c.cycle_directions = Some(walk.iter().map(|&(_, d)| d.signum()).collect());
         c.cycle = Some(walk.into_iter().map(|(k, _)| k).collect());
     }
 
     /// Attaches a cycle alive just before death.
     pub fn set_death_cycle(&mut self, cycle: Vec<usize>) {
-        self.cycles_mut().death_cycle = Some(cycle);
+        self.extras_mut().death_cycle = Some(cycle);
     }
 
     /// True when the class never dies.
     pub fn is_essential(&self) -> bool {
-        self.death.is_none()
+        self.death.to_bits() == ESSENTIAL.to_bits()
     }
 
     /// The death, with an essential class closed at `end` (the filtration's end).
     pub fn death_or(&self, end: f64) -> f64 {
-        self.death.unwrap_or(end)
+        self.death().unwrap_or(end)
     }
 
     /// `|death − birth|`, an essential class closed at `end`.
@@ -233,7 +279,10 @@ mod tests {
         let bare_back: PersistencePair =
             serde_json::from_str(r#"{"birth":2.0,"death":null}"#).unwrap();
         assert_eq!(bare_back, bare, "no extras box for a bare point");
-        assert_eq!(std::mem::size_of::<PersistencePair>(), 48);
+        assert_eq!(std::mem::size_of::<PersistencePair>(), 32);
+        let nan_death = PersistencePair::new(1.0, Some(f64::NAN));
+        assert!(!nan_death.is_essential() && nan_death.death().unwrap().is_nan());
+        assert!(PersistencePair::new(1.0, None).death().is_none());
         assert!(p.set_winding(&[1, 2, 3, 4]).is_err());
         let bad: Result<PersistencePair, _> =
             serde_json::from_str(r#"{"birth":1.0,"death":null,"winding":[]}"#);

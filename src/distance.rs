@@ -142,13 +142,13 @@ fn diagonal(x: Point) -> f64 {
 
 fn check_points(d: &Diagram, which: &'static str) -> Result<(), DistanceError> {
     for (index, p) in d.pairs.iter().enumerate() {
-        if !p.birth.is_finite() || p.death.is_some_and(|x| !x.is_finite()) {
+        if !p.birth.is_finite() || p.death().is_some_and(|x| !x.is_finite()) {
             return Err(DistanceError::NonFinitePoint {
                 diagram: which,
                 index,
                 birth: p.birth,
                 death: p
-                    .death
+                    .death()
                     .map_or_else(|| "none".to_string(), |x| x.to_string()),
             });
         }
@@ -196,7 +196,7 @@ fn prepare(
                 let mut ordinary = Vec::new();
                 let mut essential = Vec::new();
                 for p in &d.pairs {
-                    match p.death {
+                    match p.death() {
                         Some(death) => ordinary.push((p.birth, death)),
                         None => essential.push(p.birth),
                     }

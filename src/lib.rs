@@ -28,6 +28,7 @@ pub mod diagram;
 pub mod distance;
 pub mod graph;
 mod lattice;
+mod pages;
 pub mod periodic_box;
 pub mod persistence;
 mod prefetch;

@@ -312,8 +312,7 @@ impl Cycles<'_> {
 
 /// Tries to allocate `n` copies of `value`: a vertex count beyond the machine is an error.
 fn try_filled<T: Clone>(n: usize, value: T) -> Option<Vec<T>> {
-    let mut v = Vec::new();
-    v.try_reserve_exact(n).ok()?;
+    let mut v = crate::pages::try_with_capacity(n)?;
     v.resize(n, value);
     Some(v)
 }
@@ -552,9 +551,9 @@ fn union_find_pass(
     let to_value = |key: f64| sign * key;
     let keep = |b: f64, d: f64| options.keep_zero || d != b;
     // Dimension 0 in filtration order of deaths; the essential classes are appended below.
-    let mut d0: Vec<PersistencePair> = Vec::with_capacity(n.min(sorted.len() + 1));
+    let mut d0: Vec<PersistencePair> = crate::pages::with_capacity(n.min(sorted.len() + 1));
     // At least E − V loops: reserve them up front rather than regrow.
-    let mut loops: Vec<LoopBirth> = Vec::with_capacity(sorted.len().saturating_sub(n));
+    let mut loops: Vec<LoopBirth> = crate::pages::with_capacity(sorted.len().saturating_sub(n));
     let mut tree_edges: Vec<u32> = Vec::new();
     // Winding lattices of the components that wind, by root.
     let mut lattices: HashMap<u32, Lattice> = HashMap::new();
@@ -685,7 +684,7 @@ fn loop_diagram(
 ) -> (Vec<PersistencePair>, Vec<u32>) {
     let sign = options.order.sign();
     let periodic = options.boundary == Boundary::Periodic;
-    let mut d1 = Vec::with_capacity(loops.len());
+    let mut d1 = crate::pages::with_capacity(loops.len());
     let mut d1_loops: Vec<u32> = Vec::new();
     for (i, l) in loops.iter().enumerate() {
         let birth = key_at(sorted, l.rank);
@@ -800,8 +799,8 @@ fn plain(
     let elder = Elder::new(&sorted);
     // The pass over the edges is bound by the latency of its lookups: it notes the points in
     // a few bytes each, and the diagrams are written after it in streaming passes.
-    let mut deaths = Deaths::new(options.keep_zero);
-    let mut loop_ranks: Vec<u32> = Vec::with_capacity(sorted.len().saturating_sub(n));
+    let mut deaths = Deaths::new(options.keep_zero, n.min(sorted.len()));
+    let mut loop_ranks: Vec<u32> = crate::pages::with_capacity(sorted.len().saturating_sub(n));
     // The endpoints' nodes are asked for well ahead, their parents' nodes once those are in.
     const AHEAD: usize = 16;
     for (rank, &(bits, [u, v])) in sorted.iter().enumerate() {
@@ -827,10 +826,12 @@ fn plain(
     }
     let d0 = deaths.diagram(uf.roots(), &sorted, sign);
     // Every loop is essential here, born in filtration order: d1's final order.
-    let d1: Vec<PersistencePair> = loop_ranks
-        .iter()
-        .map(|&r| PersistencePair::new(sign * elder.key_of(r), None))
-        .collect();
+    let mut d1: Vec<PersistencePair> = crate::pages::with_capacity(loop_ranks.len());
+    d1.extend(
+        loop_ranks
+            .iter()
+            .map(|&r| PersistencePair::new(sign * elder.key_of(r), None)),
+    );
     drop(loop_ranks);
     debug_assert!(d1.is_sorted_by(|a, b| pair_order(a, b, sign).is_le()));
 
@@ -877,8 +878,8 @@ fn plain_periodic(
 
     let mut uf = CoverUnionFind::try_new(n).ok_or_else(|| too_large(n, 20))?;
     let elder = Elder::new(&sorted);
-    let mut deaths = Deaths::new(options.keep_zero);
-    let mut loop_ranks: Vec<u32> = Vec::with_capacity(sorted.len().saturating_sub(n));
+    let mut deaths = Deaths::new(options.keep_zero, n.min(sorted.len()));
+    let mut loop_ranks: Vec<u32> = crate::pages::with_capacity(sorted.len().saturating_sub(n));
     // The few loops that wind, `(index in loop_ranks, winding)`.
     let mut windings: Vec<(usize, [i32; 3])> = Vec::new();
     // Winding lattices of the components that wind, by root.
@@ -946,15 +947,13 @@ fn plain_periodic(
     drop(lattices);
     let d0 = deaths.diagram(uf.roots(), &sorted, sign);
     let dim = graph.shift_dim();
-    let mut d1: Vec<PersistencePair> = loop_ranks
-        .iter()
-        .map(|&r| {
-            let mut pair = PersistencePair::new(sign * elder.key_of(r), None);
-            pair.set_winding(&[0; 3][..dim])
-                .expect("a periodic graph has 1 to 3 shift components");
-            pair
-        })
-        .collect();
+    let mut d1: Vec<PersistencePair> = crate::pages::with_capacity(loop_ranks.len());
+    d1.extend(loop_ranks.iter().map(|&r| {
+        let mut pair = PersistencePair::new(sign * elder.key_of(r), None);
+        pair.set_winding(&[0; 3][..dim])
+            .expect("a periodic graph has 1 to 3 shift components");
+        pair
+    }));
     for (i, w) in windings {
         d1[i]
             .set_winding(&w[..dim])
@@ -1078,9 +1077,10 @@ struct Deaths {
 }
 
 impl Deaths {
-    fn new(keep_zero: bool) -> Self {
+    /// Room for `capacity` deaths (fewer than the vertices and than the edges).
+    fn new(keep_zero: bool, capacity: usize) -> Self {
         Deaths {
-            pairs: Vec::new(),
+            pairs: crate::pages::with_capacity(capacity),
             in_order: true,
             last: (f64::NEG_INFINITY, f64::NEG_INFINITY),
             keep_zero,
@@ -1109,7 +1109,8 @@ impl Deaths {
     ) -> Vec<PersistencePair> {
         let mut essential: Vec<(u64, ())> = roots.map(|b| (sorted[b as usize].0, ())).collect();
         crate::sort::sort_records(&mut essential);
-        let mut d0: Vec<PersistencePair> = Vec::with_capacity(self.pairs.len() + essential.len());
+        let mut d0: Vec<PersistencePair> =
+            crate::pages::with_capacity(self.pairs.len() + essential.len());
         d0.extend(
             self.pairs
                 .iter()
@@ -1156,8 +1157,8 @@ fn sort_pairs(pairs: &mut [PersistencePair], sign: f64) {
 fn pair_order(a: &PersistencePair, b: &PersistencePair, sign: f64) -> std::cmp::Ordering {
     let key = |p: &PersistencePair| {
         (
-            p.death.is_none(),
-            sign * p.death.unwrap_or(0.0),
+            p.death().is_none(),
+            sign * p.death().unwrap_or(0.0),
             sign * p.birth,
         )
     };
@@ -1171,8 +1172,8 @@ fn pair_order(a: &PersistencePair, b: &PersistencePair, sign: f64) -> std::cmp::
 fn sort_pairs_with(pairs: &mut Vec<PersistencePair>, tags: &mut Vec<u32>, sign: f64) {
     let key = |p: &PersistencePair| {
         (
-            p.death.is_none(),
-            sign * p.death.unwrap_or(0.0),
+            p.death().is_none(),
+            sign * p.death().unwrap_or(0.0),
             sign * p.birth,
         )
     };

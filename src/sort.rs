@@ -86,8 +86,7 @@ where
         largest = largest.max(start[b + 1]);
         start[b + 1] += start[b];
     }
-    // Zeros: the allocator hands out fresh pages without writing them.
-    let mut out: Vec<(u64, P)> = vec![(0, P::default()); n];
+    let mut out: Vec<(u64, P)> = crate::pages::filled(n, (0, P::default()));
     let mut fill = start.clone();
     for (k, p) in records().take(n) {
         let d = (k >> SHIFT) as usize;

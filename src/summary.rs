@@ -42,7 +42,7 @@ impl BettiCurve {
         let mut events: Vec<(f64, i64)> = Vec::with_capacity(2 * diagram.pairs.len());
         for p in &diagram.pairs {
             events.push((sign * p.birth, 1));
-            if let Some(d) = p.death {
+            if let Some(d) = p.death() {
                 events.push((sign * d, -1));
             }
         }

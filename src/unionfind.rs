@@ -37,8 +37,7 @@ impl UnionFind {
     /// machine is an error for the caller to report, not an abort).
     pub(crate) fn try_new(births: &[f64], periodic: bool) -> Option<Self> {
         let n = births.len();
-        let mut nodes = Vec::new();
-        nodes.try_reserve_exact(n).ok()?;
+        let mut nodes = crate::pages::try_with_capacity(n)?;
         nodes.extend(births.iter().enumerate().map(|(k, &birth)| Node {
             birth,
             parent: k as u32,
@@ -47,7 +46,7 @@ impl UnionFind {
         }));
         let mut offset = Vec::new();
         if periodic {
-            offset.try_reserve_exact(n).ok()?;
+            offset = crate::pages::try_with_capacity(n)?;
             offset.resize(n, [0; 3]);
         }
         Some(UnionFind {
@@ -213,8 +212,7 @@ impl PlainUnionFind {
     /// `n` vertices, none entered; `None` when the table cannot be allocated.
     pub(crate) fn try_new(n: usize) -> Option<Self> {
         assert!(n <= Self::MAX_LEN);
-        let mut nodes = Vec::new();
-        nodes.try_reserve_exact(n).ok()?;
+        let mut nodes = crate::pages::try_with_capacity(n)?;
         // The birth of a vertex is written when it enters.
         nodes.resize(
             n,
@@ -343,8 +341,7 @@ impl CoverUnionFind {
     /// `n` vertices, none entered; `None` when the table cannot be allocated.
     pub(crate) fn try_new(n: usize) -> Option<Self> {
         assert!(n <= Self::MAX_LEN);
-        let mut nodes = Vec::new();
-        nodes.try_reserve_exact(n).ok()?;
+        let mut nodes = crate::pages::try_with_capacity(n)?;
         nodes.resize(
             n,
             CoverNode {

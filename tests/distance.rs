@@ -241,7 +241,7 @@ fn oracle(
     let point = |p: &PersistencePair| -> (f64, Option<f64>) {
         match policy {
             EssentialPolicy::Floor => (p.birth, Some(p.death_or(end))),
-            EssentialPolicy::Match => (p.birth, p.death),
+            EssentialPolicy::Match => (p.birth, p.death()),
         }
     };
     let pa: Vec<_> = a.pairs.iter().map(point).collect();

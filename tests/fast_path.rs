@@ -23,7 +23,7 @@ fn bits(p: &Persistence) -> (Vec<Points>, u64, [usize; 4]) {
         .map(|d| {
             d.pairs
                 .iter()
-                .map(|q| (q.birth.to_bits(), q.death.map(f64::to_bits)))
+                .map(|q| (q.birth.to_bits(), q.death().map(f64::to_bits)))
                 .collect()
         })
         .collect();

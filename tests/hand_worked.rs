@@ -6,7 +6,7 @@ use graph_persistence::{
 
 fn pts(p: &graph_persistence::Persistence, dim: usize) -> Vec<(f64, Option<f64>)> {
     p.diagram(dim)
-        .map(|d| d.pairs.iter().map(|q| (q.birth, q.death)).collect())
+        .map(|d| d.pairs.iter().map(|q| (q.birth, q.death())).collect())
         .unwrap_or_default()
 }
 

@@ -102,7 +102,7 @@ fn cycles_on_demand_equal_the_attached_ones() {
                 );
                 let mut deaths = 0;
                 for (j, p) in d1.iter().enumerate() {
-                    assert_eq!((p.birth, p.death), (bare1[j].birth, bare1[j].death));
+                    assert_eq!((p.birth, p.death()), (bare1[j].birth, bare1[j].death()));
                     let walk = cycles.cycle_walk(j);
                     let edges: Vec<usize> = walk.iter().map(|&(k, _)| k).collect();
                     let dirs: Vec<i8> = walk.iter().map(|&(_, d)| d).collect();

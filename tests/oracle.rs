@@ -148,7 +148,7 @@ proptest! {
                     let got = p.diagrams[dim]
                         .pairs
                         .iter()
-                        .filter(|q| q.birth >= s && q.death.is_none_or(|d| d < t))
+                        .filter(|q| q.birth >= s && q.death().is_none_or(|d| d < t))
                         .count();
                     prop_assert_eq!(got, want[dim], "dim {} over [{}, {}]", dim, s, t);
                 }
@@ -221,8 +221,8 @@ proptest! {
             let a = persistence(&WeightedGraph::periodic(n, edges.clone(), 2).unwrap(), &opts).unwrap();
             let b = persistence(&WeightedGraph::periodic(n, shuffled.clone(), 2).unwrap(), &opts).unwrap();
             for dim in 0..a.diagrams.len() {
-                let pa: Vec<_> = a.diagrams[dim].pairs.iter().map(|p| (p.birth, p.death)).collect();
-                let pb: Vec<_> = b.diagrams[dim].pairs.iter().map(|p| (p.birth, p.death)).collect();
+                let pa: Vec<_> = a.diagrams[dim].pairs.iter().map(|p| (p.birth, p.death())).collect();
+                let pb: Vec<_> = b.diagrams[dim].pairs.iter().map(|p| (p.birth, p.death())).collect();
                 prop_assert_eq!(pa, pb, "dimension {}", dim);
             }
             prop_assert_eq!(a.spanning, b.spanning);
@@ -253,7 +253,7 @@ proptest! {
                 for &k in dc {
                     degree[edges[k].u] += 1;
                     degree[edges[k].v] += 1;
-                    prop_assert!(edges[k].weight >= pair.death.unwrap());
+                    prop_assert!(edges[k].weight >= pair.death().unwrap());
                 }
                 prop_assert!(degree.iter().all(|d| d % 2 == 0));
                 prop_assert!(!dc.is_empty());

@@ -74,7 +74,7 @@ pub fn read_diagram_from<R: Read>(reader: R, name: &str, dimension: usize) -> Re
 /// The diagram with its essential points closed at `end`.
 pub fn close_at(mut d: Diagram, end: f64) -> Diagram {
     for p in &mut d.pairs {
-        p.death.get_or_insert(end);
+        p.close_at(end);
     }
     d
 }

@@ -178,7 +178,7 @@ impl Serialize for PairOut<'_> {
         let p = self.pair;
         let mut m = s.serialize_map(None)?;
         m.serialize_entry("birth", &p.birth)?;
-        m.serialize_entry("death", &p.death)?;
+        m.serialize_entry("death", &p.death())?;
         if let Some(w) = p.winding() {
             m.serialize_entry("winding", w)?;
         }

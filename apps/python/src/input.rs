@@ -310,7 +310,7 @@ mod tests {
             .unwrap()
             .pairs
             .iter()
-            .map(|q| (q.birth, q.death))
+            .map(|q| (q.birth, q.death()))
             .collect();
         // 13 and 10 enter together at 2, 12 joins at 1: one class, born at 2.
         assert_eq!(d0, vec![(2.0, None)]);
@@ -382,7 +382,7 @@ mod tests {
             .unwrap()
             .pairs
             .iter()
-            .map(|q| (q.birth, q.death))
+            .map(|q| (q.birth, q.death()))
             .collect();
         assert_eq!(d0, vec![(9.0, None), (5.0, None)]);
         a.vertex_values = Some(&[1.0, 9.0, 5.0]);

@@ -21,7 +21,7 @@ pub fn points(d: &Diagram, order: Order) -> Vec<f64> {
     let mut out = crate::memory::huge_vec(2 * d.pairs.len());
     for p in &d.pairs {
         out.push(p.birth);
-        out.push(p.death.unwrap_or(far));
+        out.push(p.death().unwrap_or(far));
     }
     out
 }
@@ -282,7 +282,7 @@ mod tests {
     #[test]
     fn diagrams_from_rows() {
         let d = diagram_from_points(&[3.0, 1.0, 2.0, f64::NEG_INFINITY], "a").unwrap();
-        assert_eq!(d.pairs[1].death, None);
+        assert_eq!(d.pairs[1].death(), None);
         assert_eq!(d.essential_count(), 1);
         let e = diagram_from_points(&[f64::INFINITY, 1.0], "b").unwrap_err();
         assert_eq!(

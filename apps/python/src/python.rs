@@ -653,7 +653,7 @@ impl PyPersistence {
                 let pairs = &self.result.diagrams[dim].pairs;
                 let mut flat = Vec::with_capacity(2 * pairs.len());
                 for p in pairs {
-                    match (p.death, essential) {
+                    match (p.death(), essential) {
                         (Some(death), _) => flat.extend([p.birth, death]),
                         (None, "end") => flat.extend([p.birth, self.result.end]),
                         (None, _) => {}
@@ -701,7 +701,7 @@ impl PyPersistence {
                 .pairs
                 .iter()
                 .map(|p| {
-                    let death = p.death.map_or(f64::INFINITY, |x| sign * x);
+                    let death = p.death().map_or(f64::INFINITY, |x| sign * x);
                     (d.dimension, sign * p.birth, death)
                 })
                 .collect();

@@ -349,7 +349,7 @@ fn fig3_one_frame(
             let fin: Vec<(f64, f64)> = dg
                 .pairs
                 .iter()
-                .filter_map(|q| q.death.map(|de| (q.birth, de)))
+                .filter_map(|q| q.death().map(|de| (q.birth, de)))
                 .collect();
             let ess: Vec<(f64, f64)> = dg
                 .pairs

@@ -162,7 +162,7 @@ pub(super) fn fig5_densities(points: &[PointData], out: &Path) -> anyhow::Result
         {
             if let Some(d) = r.diagrams.first() {
                 for q in &d.pairs {
-                    match q.death {
+                    match q.death() {
                         Some(de) => {
                             hi = hi.max(q.birth);
                             pts.push((q.birth, de));
