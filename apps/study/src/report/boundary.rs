@@ -7,6 +7,11 @@
 //! observation); under `periodic` they do not drift. A drift is called significant when the
 //! change between the smallest and largest N exceeds twice the combined standard error, each
 //! error from block averaging over the frames (consecutive frames are correlated).
+//!
+//! Leaving out the contacts that cross the box's faces removes a layer about one particle
+//! thick, a fraction ∝ N^(−1/d) of the network; so each convention's values are also fitted
+//! as a + b·N^(−1/d) ([`size_fits`]), and the question becomes whether the open convention's
+//! infinite-system limit `a` is the periodic one, and whether the periodic `b` is zero.
 
 use super::*;
 use crate::stats::Stat;
@@ -98,6 +103,129 @@ pub fn drifts(rows: &[BoundaryRow]) -> Vec<Drift> {
         }
     }
     out
+}
+
+/// One convention's τ/N at one σ̃ fitted as `a + b·N^(−1/d)` over the sizes, by least
+/// squares weighted by the block-averaged errors.
+#[derive(Clone, Debug, Serialize)]
+pub struct SizeFit {
+    /// Quantity (`tau0/N` or `tau1/N`).
+    pub quantity: String,
+    /// Convention.
+    pub boundary: String,
+    /// Stress.
+    pub stress: f64,
+    /// The sizes fitted.
+    pub sizes: Vec<usize>,
+    /// `a`: the value extrapolated to an infinite system, and its standard error.
+    pub limit: (f64, f64),
+    /// `b`: the finite-size term, and its standard error.
+    pub slope: (f64, f64),
+    /// χ² per degree of freedom; `None` with two sizes (the line passes through both).
+    pub chi2_per_dof: Option<f64>,
+}
+
+/// Weighted least-squares line `y = a + b x` through `(x, y, error)`: `(a, σ_a, b, σ_b,
+/// χ²/dof)`, the parameter errors from the errors given. `None` with fewer than two
+/// distinct `x` or an error that is not positive and finite.
+fn weighted_line(points: &[(f64, f64, f64)]) -> Option<(f64, f64, f64, f64, Option<f64>)> {
+    if points.len() < 2 || points.iter().any(|p| !(p.2.is_finite() && p.2 > 0.0)) {
+        return None;
+    }
+    let (mut sw, mut sx, mut sxx, mut sy, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for &(x, y, e) in points {
+        let w = 1.0 / (e * e);
+        sw += w;
+        sx += w * x;
+        sxx += w * x * x;
+        sy += w * y;
+        sxy += w * x * y;
+    }
+    let det = sw * sxx - sx * sx;
+    if !(det > 0.0) || det < 1e-12 * sw * sxx {
+        return None;
+    }
+    let a = (sxx * sy - sx * sxy) / det;
+    let b = (sw * sxy - sx * sy) / det;
+    let chi2: f64 = points
+        .iter()
+        .map(|&(x, y, e)| ((y - a - b * x) / e).powi(2))
+        .sum();
+    let dof = points.len() - 2;
+    Some((
+        a,
+        (sxx / det).sqrt(),
+        b,
+        (sw / det).sqrt(),
+        (dof > 0).then(|| chi2 / dof as f64),
+    ))
+}
+
+/// [`SizeFit`]s of every quantity and convention at every stress with at least two sizes
+/// (quantities that are zero at every size are left out: there is nothing to extrapolate).
+pub fn size_fits(rows: &[BoundaryRow]) -> Vec<SizeFit> {
+    let mut stresses: Vec<f64> = rows.iter().map(|r| r.stress).collect();
+    stresses.sort_by(f64::total_cmp);
+    stresses.dedup();
+    let pick: [(&str, &str, StatOf); 4] = [
+        ("tau0/N", "open", |r| &r.open_tau0),
+        ("tau0/N", "periodic", |r| &r.periodic_tau0),
+        ("tau1/N", "open", |r| &r.open_tau1),
+        ("tau1/N", "periodic", |r| &r.periodic_tau1),
+    ];
+    let mut out = Vec::new();
+    for s in stresses {
+        let mut at: Vec<&BoundaryRow> = rows.iter().filter(|r| r.stress == s).collect();
+        at.sort_by_key(|r| r.particles);
+        for (q, bnd, f) in pick {
+            let pts: Vec<(f64, f64, f64)> = at
+                .iter()
+                .map(|r| {
+                    let x = (r.particles as f64).powf(-1.0 / r.dim as f64);
+                    (x, f(r).m(), f(r).e())
+                })
+                .collect();
+            if pts.iter().all(|p| p.1.abs() < 1e-12) {
+                continue;
+            }
+            if let Some((a, ea, b, eb, chi2)) = weighted_line(&pts) {
+                out.push(SizeFit {
+                    quantity: q.into(),
+                    boundary: bnd.into(),
+                    stress: s,
+                    sizes: at.iter().map(|r| r.particles).collect(),
+                    limit: (a, ea),
+                    slope: (b, eb),
+                    chi2_per_dof: chi2,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// The [`size_fits`] as CSV, one row per (stress, quantity, convention).
+pub fn fits_csv(rows: &[BoundaryRow]) -> String {
+    let mut s = String::from(
+        "stress,quantity,boundary,sizes,limit,limit_err,slope,slope_err,chi2_per_dof\n",
+    );
+    for f in size_fits(rows) {
+        let sizes: Vec<String> = f.sizes.iter().map(usize::to_string).collect();
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{}",
+            f.stress,
+            f.quantity,
+            f.boundary,
+            sizes.join(";"),
+            f.limit.0,
+            f.limit.1,
+            f.slope.0,
+            f.slope.1,
+            f.chi2_per_dof.map_or(String::new(), |c| c.to_string())
+        );
+    }
+    s
 }
 
 /// The table as Markdown.
@@ -218,6 +346,48 @@ pub fn verdict(rows: &[BoundaryRow]) -> String {
             .count();
         (hits, all.len())
     };
+    let fits = size_fits(rows);
+    let (mut agree, mut compared, mut periodic_slopes) = (0, 0, 0);
+    if !fits.is_empty() {
+        let _ = writeln!(
+            s,
+            "\nFitted as τ/N = a + b·N^(−1/d) (a: the infinite-system value; weighted by the errors):"
+        );
+    }
+    for f in fits.iter().filter(|f| f.boundary == "open") {
+        let Some(p) = fits
+            .iter()
+            .find(|g| g.boundary == "periodic" && g.quantity == f.quantity && g.stress == f.stress)
+        else {
+            continue;
+        };
+        let gap = (f.limit.0 - p.limit.0) / f.limit.1.hypot(p.limit.1);
+        let drift = p.slope.0 / p.slope.1;
+        compared += 1;
+        agree += usize::from(gap.abs() <= 2.0);
+        periodic_slopes += usize::from(drift.abs() > 2.0);
+        let _ = writeln!(
+            s,
+            "- σ̃ = {}, {} (N = {:?}): open a = {:.4} ± {:.4} (b = {:.3} ± {:.3}), periodic a = {:.4} ± {:.4} \
+             (b = {:.3} ± {:.3}): the open limit {} the periodic one ({:.1} standard errors apart); the periodic \
+             values {} ({:.1} standard errors).",
+            f.stress,
+            f.quantity,
+            f.sizes,
+            f.limit.0,
+            f.limit.1,
+            f.slope.0,
+            f.slope.1,
+            p.limit.0,
+            p.limit.1,
+            p.slope.0,
+            p.slope.1,
+            if gap.abs() <= 2.0 { "agrees with" } else { "differs from" },
+            gap.abs(),
+            if drift.abs() > 2.0 { "drift with N" } else { "do not drift significantly" },
+            drift.abs()
+        );
+    }
     let (o0, n0) = count("tau0/N", "open", -1.0);
     let (o1, n1) = count("tau1/N", "open", 1.0);
     let p_drift = d
@@ -233,6 +403,14 @@ pub fn verdict(rows: &[BoundaryRow]) -> String {
          Significance: |change| > 2 combined standard errors, each from block averaging over the \
          correlated frames."
     );
+    if compared > 0 {
+        let _ = writeln!(
+            s,
+            "Extrapolated to N → ∞, the open convention's value agrees with the periodic quotient's at \
+             {agree} of {compared} (quantity, stress) cases (within 2 standard errors), and the periodic \
+             values have a significant N^(−1/d) term at {periodic_slopes} of {compared}."
+        );
+    }
     s
 }
 
@@ -399,13 +577,17 @@ pub(super) fn fig9_boundary(points: &[PointData], out: &Path) -> anyhow::Result<
         let table = out.join(format!("{stem}.csv"));
         crate::network::write_atomic(&table, table_csv(rs).as_bytes())
             .with_context(|| format!("cannot write {}", table.display()))?;
+        let fits = out.join(format!("{stem}_fits.csv"));
+        crate::network::write_atomic(&fits, fits_csv(rs).as_bytes())
+            .with_context(|| format!("cannot write {}", fits.display()))?;
         entries.push(entry(
             "9",
             &stem,
             format!(
                 "Boundary study ({d}D, φ = {phi}): τ0/N, τ1/N and the winding loops per component against N \
                  for each σ̃, open (dashed) vs periodic (solid), mean ± standard error over frames after the \
-                 transient (block averaging: frames are correlated); table in {stem}.csv and below.\n\n{}\n{}",
+                 transient (block averaging: frames are correlated); table in {stem}.csv and below, the \
+                 fits a + b·N^(−1/d) in {stem}_fits.csv.\n\n{}\n{}",
                 table_markdown(rs),
                 verdict(rs)
             ),
@@ -428,6 +610,7 @@ pub fn write_boundary_outputs(dir: &Path) -> anyhow::Result<String> {
             .with_context(|| format!("cannot write {}", path.display()))
     };
     write("boundary.csv", &table_csv(&rows))?;
+    write("boundary_fits.csv", &fits_csv(&rows))?;
     let md = format!(
         "# Boundary study\n\nMade by `study boundary` in {}.\n\n![boundary](boundary.png)\n\n{}\n{}",
         dir.display(),
@@ -484,5 +667,56 @@ mod tests {
         assert!(v.contains("falls significantly with N at 1 of 1"), "{v}");
         assert!(v.contains("0 of 2 (quantity, stress) cases drift"), "{v}");
         assert!(table_markdown(&rows).contains("| 3 | 0.56 | 10 | 500 |"));
+    }
+
+    #[test]
+    fn size_fits_recover_a_planted_boundary_layer() {
+        // Open: 0.2 − 1.5·N^(−1/3), exactly; periodic: 0.2 at every size.
+        let x = |n: usize| (n as f64).powf(-1.0 / 3.0);
+        let row = |n: usize| BoundaryRow {
+            dim: 3,
+            phi: 0.56,
+            stress: 10.0,
+            particles: n,
+            open_tau0: st(0.5 + 2.0 * x(n), 0.02, 100),
+            periodic_tau0: st(0.5, 0.02, 100),
+            open_tau1: st(0.2 - 1.5 * x(n), 0.02, 100),
+            periodic_tau1: st(0.2, 0.02, 100),
+            winding_per_component: st(0.1, 0.01, 100),
+            winding_rank: st(1.0, 0.0, 100),
+            span_rank1: st(0.3, 0.01, 100),
+        };
+        let rows: Vec<_> = [500, 1000, 2000].into_iter().map(row).collect();
+        let fits = size_fits(&rows);
+        assert_eq!(fits.len(), 4);
+        let open1 = fits
+            .iter()
+            .find(|f| f.quantity == "tau1/N" && f.boundary == "open")
+            .unwrap();
+        assert!((open1.limit.0 - 0.2).abs() < 1e-12, "{open1:?}");
+        assert!((open1.slope.0 + 1.5).abs() < 1e-10, "{open1:?}");
+        assert!(open1.chi2_per_dof.unwrap() < 1e-20);
+        // Errors 0.002 at x ≈ 0.08–0.13: the extrapolation is far less sure than any point.
+        assert!(open1.limit.1 > 0.002, "{open1:?}");
+        let v = verdict(&rows);
+        assert!(
+            v.contains("agrees with the periodic quotient's at 2 of 2"),
+            "{v}"
+        );
+        assert!(v.contains("significant N^(−1/d) term at 0 of 2"), "{v}");
+        // A periodic drift and a limit the open convention misses are reported as such.
+        let mut shifted = rows.clone();
+        for r in &mut shifted {
+            r.open_tau1 = st(0.1 - 1.5 * x(r.particles), 0.002, 100);
+            r.periodic_tau1 = st(0.2 + 3.0 * x(r.particles), 0.002, 100);
+        }
+        let v = verdict(&shifted);
+        assert!(v.contains("at 1 of 2 (quantity, stress)"), "{v}");
+        assert!(v.contains("significant N^(−1/d) term at 1 of 2"), "{v}");
+        let csv = fits_csv(&rows);
+        assert_eq!(csv.lines().count(), 5, "{csv}");
+        assert!(csv.contains("10,tau1/N,open,500;1000;2000,"), "{csv}");
+        assert!(weighted_line(&[(1.0, 1.0, 0.1), (1.0, 2.0, 0.1)]).is_none());
+        assert!(weighted_line(&[(1.0, 1.0, 0.0), (2.0, 2.0, 0.1)]).is_none());
     }
 }
