@@ -4,15 +4,16 @@
 //! `cargo run --release -p suspension --example replay_lfdem -- DIR STRESS KN_PER_STRESS
 //! [FROM_STRAIN] [INTEGRATOR]` with DIR an LF_DEM folder (its `par_`, `int_` and `data_` files), STRESS the
 //! run's σ̃ and KN_PER_STRESS its `kn = …s` value (1000 for the 2D sample, 100 for the 3D
-//! one); η_r is averaged from FROM_STRAIN (default 0.3) on; INTEGRATOR (default euler) steps ours. The contact relaxation time is
-//! the sample's `1e-1kn`, t_r = 0.1/k_n.
+//! one); η_r is averaged from FROM_STRAIN (default 0.3) on; ours steps with INTEGRATOR at
+//! the default `disp_max`, or with the simulator's default scheme. The contact relaxation
+//! time is the sample's `1e-1kn`, t_r = 0.1/k_n.
 
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
 use graph_persistence::PeriodicBox;
 use suspension::lfdem::{find_runs, read_run};
-use suspension::{Config, Dim2, Dim3, Event, Guards, Integrator, SimError, Simulation, Space};
+use suspension::{Config, Dim2, Dim3, Event, Guards, SimError, Simulation, Space};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -45,10 +46,13 @@ fn main() {
         stress: Some(stress),
         kn: Some(kn),
         relaxation_time: 0.1 / kn,
-        integrator: args.get(4).map_or(Integrator::Euler, |a| {
+        ..Config::default()
+    };
+    let config = Config {
+        integrator: args.get(4).map_or(config.integrator, |a| {
             clap::ValueEnum::from_str(a, true).expect("INTEGRATOR: euler|heun|midpoint")
         }),
-        ..Config::default()
+        ..config
     };
     println!(
         "{}: {}D N = {}, σ̃ = {stress}, k_n = {kn:.3}, t_r = {:.3e}, strain 0 → {end}",
@@ -70,16 +74,17 @@ fn main() {
         }
         println!("{s:.2} | {rate:.4} | {:.4}", ours[k].1);
     }
-    let mean = |v: &[(f64, f64)]| {
-        let w: Vec<f64> = v.iter().filter(|(s, _)| *s > from).map(|p| p.1).collect();
-        w.iter().sum::<f64>() / w.len() as f64
+    // Both series are sampled evenly in strain: the time average σ̃⟨1/γ̇⟩, as the run summary.
+    let viscosity = |v: &[(f64, f64)]| {
+        suspension::output::stress_controlled_viscosity(
+            stress,
+            v.iter().filter(|(s, _)| *s > from).map(|p| p.1),
+        )
     };
-    let (a, b) = (mean(&lf), mean(&ours));
+    let (a, b) = (viscosity(&lf), viscosity(&ours));
     println!(
-        "η_r = σ̃/⟨γ̇⟩ over strain {from}–{end}: LF_DEM {:.1}, ours {:.1} ({:+.1} %)",
-        stress / a,
-        stress / b,
-        100.0 * (a / b - 1.0)
+        "η_r = σ̃⟨1/γ̇⟩ over strain {from}–{end}: LF_DEM {a:.1}, ours {b:.1} ({:+.1} %)",
+        100.0 * (b / a - 1.0)
     );
 }
 
