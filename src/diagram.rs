@@ -1,7 +1,8 @@
 //! Persistence diagrams as plain data.
 //!
-//! An essential point (a class that never dies) has no death ([`PersistencePair::death`] is `None`): the filtration's end is
-//! recorded once, on the [`Diagram`], rather than smuggled into every point as a magic number.
+//! An essential point (a class that never dies) has no death ([`PersistencePair::death`] is
+//! `None`): the filtration's end is recorded once, on the [`Diagram`], rather than smuggled
+//! into every point as a magic number.
 
 use serde::{Deserialize, Serialize};
 
@@ -11,7 +12,7 @@ use serde::{Deserialize, Serialize};
 /// non-zero winding and the representative cycles live behind one optional box, so the
 /// millions of points of a large graph cost little to build, hold and drop. In JSON the
 /// winding and the cycles are plain optional keys of the point.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Serialize, Deserialize)]
 #[serde(try_from = "PairRecord", into = "PairRecord")]
 pub struct PersistencePair {
     /// Filtration value at which the class is born.
@@ -23,6 +24,24 @@ pub struct PersistencePair {
     /// are in `extras`).
     winding_dim: u8,
     extras: Option<Box<PairExtras>>,
+}
+
+/// Shows what the point reports (an essential death as `None`, not its stored NaN).
+impl std::fmt::Debug for PersistencePair {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut d = f.debug_struct("PersistencePair");
+        d.field("birth", &self.birth).field("death", &self.death());
+        if let Some(w) = self.winding() {
+            d.field("winding", &w);
+        }
+        if let Some(c) = self.cycle() {
+            d.field("cycle", &c);
+        }
+        if let Some(c) = self.death_cycle() {
+            d.field("death_cycle", &c);
+        }
+        d.finish()
+    }
 }
 
 /// Points are equal when everything they report is (an essential death is a NaN inside).
@@ -283,6 +302,10 @@ mod tests {
         let nan_death = PersistencePair::new(1.0, Some(f64::NAN));
         assert!(!nan_death.is_essential() && nan_death.death().unwrap().is_nan());
         assert!(PersistencePair::new(1.0, None).death().is_none());
+        assert_eq!(
+            format!("{:?}", PersistencePair::new(1.0, None)),
+            "PersistencePair { birth: 1.0, death: None }"
+        );
         assert!(p.set_winding(&[1, 2, 3, 4]).is_err());
         let bad: Result<PersistencePair, _> =
             serde_json::from_str(r#"{"birth":1.0,"death":null,"winding":[]}"#);
