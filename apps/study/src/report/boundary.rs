@@ -142,7 +142,7 @@ fn weighted_line(points: &[(f64, f64, f64)]) -> Option<(f64, f64, f64, f64, Opti
         sxy += w * x * y;
     }
     let det = sw * sxx - sx * sx;
-    if !(det > 0.0) || det < 1e-12 * sw * sxx {
+    if !det.is_finite() || det <= 1e-12 * sw * sxx {
         return None;
     }
     let a = (sxx * sy - sx * sxy) / det;
