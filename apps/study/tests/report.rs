@@ -111,7 +111,19 @@ fn report_without_sizes_or_rheology_says_what_is_missing() {
     let rep = make_report(tmp.path()).unwrap();
     let missing = rep.missing.join("\n");
     assert!(missing.contains("Figure 9"), "{missing}");
-    assert!(missing.contains("2D"), "{missing}");
+    // Without a 2D point, the network and density figures draw the 3D one, projected.
+    for n in ["2a", "2b", "3", "5"] {
+        assert!(
+            rep.figures.iter().any(|f| f.number == n),
+            "figure {n} not drawn from the 3D point; missing: {missing}"
+        );
+    }
+    let network = rep.figures.iter().find(|f| f.number == "2a").unwrap();
+    assert!(
+        network.caption.contains("3D") && network.caption.contains("projected"),
+        "{}",
+        network.caption
+    );
     let md = std::fs::read_to_string(rep.dir.join("report.md")).unwrap();
     assert!(md.contains("## Missing figures"));
 }

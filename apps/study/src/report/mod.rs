@@ -425,14 +425,19 @@ fn provenance(pts: &[&PointData]) -> String {
     )
 }
 
-fn pick_2d_group(points: &[PointData]) -> Option<Group<'_>> {
-    // The 2D group with the most stresses; ties: φ closest to the paper's 0.79.
-    main_groups(points)
+/// The group the one-group figures draw (networks, one frame's filtration, diagram densities):
+/// the 2D group with the most stresses (ties: φ closest to the paper's 0.79), or when there is
+/// no 2D point the 3D one (ties: closest to 0.57).
+fn pick_drawn_group(points: &[PointData]) -> Option<Group<'_>> {
+    let groups = main_groups(points);
+    let dim = if groups.iter().any(|(k, _)| k.0 == 2) { 2 } else { 3 };
+    let paper_phi = if dim == 2 { 0.79 } else { 0.57 };
+    groups
         .into_iter()
-        .filter(|(k, _)| k.0 == 2)
+        .filter(|(k, _)| k.0 == dim)
         .max_by(|a, b| {
-            let da = (a.0 .1 .0 - 0.79).abs();
-            let db = (b.0 .1 .0 - 0.79).abs();
+            let da = (a.0 .1 .0 - paper_phi).abs();
+            let db = (b.0 .1 .0 - paper_phi).abs();
             a.1.len().cmp(&b.1.len()).then(db.total_cmp(&da))
         })
 }

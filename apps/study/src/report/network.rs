@@ -57,7 +57,10 @@ fn draw_network<DB: DrawingBackend>(
     p: &NetPanel,
 ) -> Result<(), PlotError> {
     let f = &p.frame;
-    let [lx, ly, _] = f.box_lengths;
+    let [lx, ly, lz] = f.box_lengths;
+    // A 3D frame is drawn projected on the flow–gradient (x–y) plane: its spheres faint and
+    // its lubrication pairs left out, or the contacts would be lost among them.
+    let flat = f.dim == 2;
     let mut chart = ChartBuilder::on(area)
         .caption(txt(&p.title), ("sans-serif", 17))
         .margin(8)
@@ -76,7 +79,11 @@ fn draw_network<DB: DrawingBackend>(
         .y_labels(5)
         .draw()
         .or_plot()?;
-    let grey = RGBColor(175, 175, 175);
+    let grey = if flat {
+        RGBColor(175, 175, 175)
+    } else {
+        RGBColor(222, 222, 222)
+    };
     chart
         .draw_series(f.positions.iter().zip(&f.radii).map(|(x, &r)| {
             let pts: Vec<(f64, f64)> = (0..=20)
@@ -88,8 +95,12 @@ fn draw_network<DB: DrawingBackend>(
             PathElement::new(pts, grey.stroke_width(1))
         }))
         .or_plot()?;
-    let bx = PeriodicBox::new_2d(lx, ly)
-        .and_then(|b| b.with_shear_offset(f.shear_offset))
+    let bx = if flat {
+        PeriodicBox::new_2d(lx, ly)
+    } else {
+        PeriodicBox::new_3d(lx, ly, lz)
+    }
+    .and_then(|b| b.with_shear_offset(f.shear_offset))
         .map_err(|e| PlotError::Draw(e.to_string()))?;
     let order = |k: InteractionKind| match k {
         InteractionKind::Lubrication => 0,
@@ -100,6 +111,9 @@ fn draw_network<DB: DrawingBackend>(
     inter.sort_by_key(|i| order(i.kind));
     let mut segs = Vec::new();
     for it in inter {
+        if !flat && it.kind == InteractionKind::Lubrication {
+            continue;
+        }
         let fval = p.force_factor * it.fn_total / f.stress;
         if let Some(t) = p.threshold {
             if it.kind != InteractionKind::Frictional || fval < t {
@@ -172,8 +186,9 @@ pub(super) fn spread(n: usize, k: usize) -> Vec<usize> {
 }
 
 pub(super) fn fig2_3_network(points: &[PointData], out: &Path) -> anyhow::Result<Vec<FigureEntry>> {
-    let (key, group) = pick_2d_group(points)
-        .ok_or_else(|| anyhow::anyhow!("no 2D state point (the network drawings are 2D)"))?;
+    let (key, group) =
+        pick_drawn_group(points).ok_or_else(|| anyhow::anyhow!("no complete state point"))?;
+    let dim = key.0;
     let chosen = spread(group.len(), 4);
     let mut panels = Vec::new();
     for &i in &chosen {
@@ -199,10 +214,16 @@ pub(super) fn fig2_3_network(points: &[PointData], out: &Path) -> anyhow::Result
         grid: (rows, cols),
         panel: 520,
         panels,
-        legend: format!(
-            "red: frictional contacts, green: frictionless contacts, blue: lubrication pairs{}; line width ∝ F = f_n/σ̃",
-            if has_lubrication { "" } else { " (none in these frames)" }
-        ),
+        legend: if dim == 2 {
+            format!(
+                "red: frictional contacts, green: frictionless contacts, blue: lubrication pairs{}; line width ∝ F = f_n/σ̃",
+                if has_lubrication { "" } else { " (none in these frames)" }
+            )
+        } else {
+            "projected on the flow–gradient (x–y) plane; red: frictional contacts, green: frictionless \
+             contacts (lubrication pairs not drawn); line width ∝ F = f_n/σ̃"
+                .into()
+        },
     };
     saved(&fig, out, "fig2a_networks")?;
     // The filtration of one frame: the largest stress of the group.
@@ -243,11 +264,21 @@ pub(super) fn fig2_3_network(points: &[PointData], out: &Path) -> anyhow::Result
             "2a",
             "fig2a_networks",
             format!(
-                "The 2D interaction network at {} stresses ({}): last frame of each run; red frictional \
-                 (sticking or sliding) contacts, green frictionless contacts, blue lubrication pairs, line \
-                 width ∝ F = f_n/σ̃; segments across the periodic boundary are drawn on both sides. {}",
+                "The {dim}D interaction network at {} stresses ({}): last frame of each run{}; red frictional \
+                 (sticking or sliding) contacts, green frictionless contacts{}, line width ∝ F = f_n/σ̃; \
+                 segments across the periodic boundary are drawn on both sides. {}",
                 chosen.len(),
                 group_label(&key),
+                if dim == 2 {
+                    ""
+                } else {
+                    ", projected on the flow–gradient (x–y) plane"
+                },
+                if dim == 2 {
+                    ", blue lubrication pairs"
+                } else {
+                    " (lubrication pairs not drawn)"
+                },
                 provenance(&group)
             ),
         ),
