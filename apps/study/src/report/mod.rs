@@ -430,7 +430,11 @@ fn provenance(pts: &[&PointData]) -> String {
 /// no 2D point the 3D one (ties: closest to 0.57).
 fn pick_drawn_group(points: &[PointData]) -> Option<Group<'_>> {
     let groups = main_groups(points);
-    let dim = if groups.iter().any(|(k, _)| k.0 == 2) { 2 } else { 3 };
+    let dim = if groups.iter().any(|(k, _)| k.0 == 2) {
+        2
+    } else {
+        3
+    };
     let paper_phi = if dim == 2 { 0.79 } else { 0.57 };
     groups
         .into_iter()

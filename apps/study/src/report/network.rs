@@ -101,7 +101,7 @@ fn draw_network<DB: DrawingBackend>(
         PeriodicBox::new_3d(lx, ly, lz)
     }
     .and_then(|b| b.with_shear_offset(f.shear_offset))
-        .map_err(|e| PlotError::Draw(e.to_string()))?;
+    .map_err(|e| PlotError::Draw(e.to_string()))?;
     let order = |k: InteractionKind| match k {
         InteractionKind::Lubrication => 0,
         InteractionKind::Frictionless => 1,
@@ -210,7 +210,10 @@ pub(super) fn fig2_3_network(points: &[PointData], out: &Path) -> anyhow::Result
     let cols = panels.len().min(4);
     let rows = panels.len().div_ceil(cols.max(1));
     let fig = NetworkFigure {
-        title: format!("Interaction networks, {} (last frame of each run)", group_label(&key)),
+        title: format!(
+            "Interaction networks, {} (last frame of each run)",
+            group_label(&key)
+        ),
         grid: (rows, cols),
         panel: 520,
         panels,

@@ -213,6 +213,10 @@ pub(super) fn fig7_viscosity_topology(
                         .count()
                 )),
             }
+            let phis: Vec<f64> = pts.iter().map(|p| p.point.phi).collect();
+            if let Some(t) = lowest_fraction_test(&fit_points, &phis) {
+                captions.push(format!("{dim}D {b}: {t}"));
+            }
         }
         used.extend(pts.iter().copied());
         charts.push(Chart {
@@ -238,6 +242,9 @@ pub(super) fn fig7_viscosity_topology(
     if used.is_empty() {
         anyhow::bail!("no state point has both rheology and τ1");
     }
+    if let Some(j) = jamming_reading(&gs) {
+        captions.push(j);
+    }
     let fig = Panels {
         title: "Viscosity against loop persistence".into(),
         grid: (2, 2),
@@ -257,4 +264,199 @@ pub(super) fn fig7_viscosity_topology(
             provenance(&used)
         ),
     )])
+}
+
+/// Does the law hold at the lowest packing fraction? The paper says its lowest fractions
+/// (φ = 0.50, φ_A = 0.72) leave it. The law is fitted to the points of every other fraction
+/// (`phis[k]` is point k's), and the lowest fraction's points are measured against that fit:
+/// χ² per point of `ln η_r` in units of its error. `None` without two fractions or three
+/// other points to fit.
+pub(super) fn lowest_fraction_test(points: &[FitPoint], phis: &[f64]) -> Option<String> {
+    let lowest = phis.iter().copied().fold(f64::INFINITY, f64::min);
+    let usable = |p: &FitPoint| p.t.is_finite() && p.eta.is_finite() && p.eta > 0.0;
+    let of_fraction = |low: bool| -> Vec<FitPoint> {
+        points
+            .iter()
+            .zip(phis)
+            .filter(|&(p, &phi)| usable(p) && (phi == lowest) == low)
+            .map(|(p, _)| *p)
+            .collect()
+    };
+    let (low, rest) = (of_fraction(true), of_fraction(false));
+    if low.is_empty() || rest.len() < 3 {
+        return None;
+    }
+    let fit = critical_fit_with_errors(&rest, 0, 1)?.fit;
+    // Beyond the fit's τ1^J the law predicts nothing: such a point is off the law.
+    let (mut chi2, mut beyond) = (0.0, 0);
+    for p in &low {
+        if p.t >= fit.tau1_j {
+            beyond += 1;
+            continue;
+        }
+        let predicted = fit.prefactor * (fit.tau1_j - p.t).powf(fit.exponent);
+        let sigma = (p.eta_err / p.eta).max(1e-3);
+        chi2 += ((p.eta / predicted).ln() / sigma).powi(2);
+    }
+    let per_point = chi2 / (low.len() - beyond).max(1) as f64;
+    let off = beyond > 0 || per_point > 4.0;
+    Some(format!(
+        "the {} points at the lowest fraction φ = {lowest} {} the law fitted to the other fractions \
+         (α = {:.2}, τ1^J/N = {:.3}): χ² of ln η_r per point {:.1}{}",
+        low.len(),
+        if off { "leave" } else { "lie on" },
+        fit.exponent,
+        fit.tau1_j,
+        per_point,
+        if beyond > 0 {
+            format!(", {beyond} of them beyond its τ1^J")
+        } else {
+            String::new()
+        }
+    ))
+}
+
+/// τ1^J/N as the paper measured it: τ1/N at its densest fraction (φ = 0.57 in 3D, φ_A = 0.79 in
+/// 2D) at its largest stress σ̃ = 100, under the paper's open convention (the periodic value
+/// beside it). The paper gives 0.34 and 0.42, and its text and its caption disagree on which
+/// is 2D; the sentence says which assignment the measured values are nearer to, in standard
+/// errors. `None` when neither dimension has that state point.
+pub(super) fn jamming_reading(groups: &[Group<'_>]) -> Option<String> {
+    let mut measured = Vec::new();
+    for dim in [2usize, 3] {
+        let phi = if dim == 2 { 0.79 } else { 0.57 };
+        let at_jamming = groups
+            .iter()
+            .filter(|(k, _)| k.0 == dim && (k.1 .0 - phi).abs() < 1e-9)
+            .flat_map(|(_, v)| v.iter().copied())
+            .find(|p| (p.stress() - 100.0).abs() < 1e-6);
+        if let Some(p) = at_jamming {
+            measured.push(JammingValue {
+                dim,
+                phi,
+                open: p.averages.get(Boundary::Open, Measure::Tau1PerN),
+                periodic: p.averages.get(Boundary::Periodic, Measure::Tau1PerN),
+            });
+        }
+    }
+    jamming_sentence(&measured)
+}
+
+/// τ1/N of one dimension at the paper's jamming state.
+pub(super) struct JammingValue {
+    pub dim: usize,
+    pub phi: f64,
+    pub open: crate::stats::Stat,
+    pub periodic: crate::stats::Stat,
+}
+
+/// The sentence of [`jamming_reading`]: each value, and which assignment of the paper's 0.42
+/// and 0.34 to 2D and 3D the open values are nearer to (summed squared standard errors).
+pub(super) fn jamming_sentence(measured: &[JammingValue]) -> Option<String> {
+    if measured.is_empty() {
+        return None;
+    }
+    let paper = |dim: usize| {
+        PAPER_TAU1J
+            .iter()
+            .find(|(d, _)| *d == dim)
+            .map_or(f64::NAN, |x| x.1)
+    };
+    let (mut as_read, mut swapped) = (0.0, 0.0);
+    let mut parts = Vec::new();
+    for m in measured {
+        let e = m.open.e().max(1e-6);
+        as_read += ((m.open.m() - paper(m.dim)) / e).powi(2);
+        let other = if m.dim == 2 { 3 } else { 2 };
+        swapped += ((m.open.m() - paper(other)) / e).powi(2);
+        parts.push(format!(
+            "{}D φ = {} at σ̃ = 100: τ1/N = {} open ({} periodic)",
+            m.dim,
+            m.phi,
+            m.open.show_error(3),
+            m.periodic.show_error(3)
+        ));
+    }
+    let verdict = if as_read <= swapped {
+        "nearer the reading 2D 0.42, 3D 0.34 than the swapped one"
+    } else {
+        "nearer the swapped reading 2D 0.34, 3D 0.42 than 2D 0.42, 3D 0.34"
+    };
+    Some(format!(
+        "measured jamming values, the paper's way: {}; {verdict} ({:.1} against {:.1} squared standard \
+         errors)",
+        parts.join(", "),
+        as_read.min(swapped),
+        as_read.max(swapped)
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stats::Stat;
+
+    fn stat(m: f64, e: f64) -> Stat {
+        Stat {
+            mean: Some(m),
+            std: Some(e * 10.0),
+            n: 100,
+            sem: Some(e),
+        }
+    }
+
+    /// Points on η = 2 (0.3 − t)^−1.8 at three fractions, and a lowest fraction on or off it.
+    #[test]
+    fn the_lowest_fraction_is_tested_against_the_law_of_the_others() {
+        let law = |t: f64| 2.0 * (0.3f64 - t).powf(-1.8);
+        let at = |t: f64, scale: f64| FitPoint {
+            t,
+            t_err: 0.001,
+            eta: law(t) * scale,
+            eta_err: 0.02 * law(t) * scale,
+        };
+        let mut points = Vec::new();
+        let mut phis = Vec::new();
+        for (phi, ts) in [
+            (0.54, [0.02, 0.08]),
+            (0.56, [0.12, 0.18]),
+            (0.57, [0.22, 0.26]),
+        ] {
+            for t in ts {
+                points.push(at(t, 1.0));
+                phis.push(phi);
+            }
+        }
+        let mut on = points.clone();
+        on.extend([at(0.01, 1.0), at(0.05, 1.0)]);
+        let mut phis_low = phis.clone();
+        phis_low.extend([0.5, 0.5]);
+        let t = lowest_fraction_test(&on, &phis_low).unwrap();
+        assert!(
+            t.contains("2 points at the lowest fraction φ = 0.5 lie on"),
+            "{t}"
+        );
+        let mut off = points.clone();
+        off.extend([at(0.01, 0.5), at(0.05, 0.5)]);
+        let t = lowest_fraction_test(&off, &phis_low).unwrap();
+        assert!(t.contains("leave the law"), "{t}");
+        // One fraction only: nothing to test against.
+        assert!(lowest_fraction_test(&points[..2], &phis[..2]).is_none());
+    }
+
+    #[test]
+    fn the_jamming_values_pick_the_nearer_reading_of_the_paper() {
+        let v = |dim, open: f64| JammingValue {
+            dim,
+            phi: if dim == 2 { 0.79 } else { 0.57 },
+            open: stat(open, 0.01),
+            periodic: stat(2.0 * open, 0.01),
+        };
+        let s = jamming_sentence(&[v(2, 0.41), v(3, 0.35)]).unwrap();
+        assert!(s.contains("nearer the reading 2D 0.42, 3D 0.34"), "{s}");
+        let s = jamming_sentence(&[v(2, 0.33), v(3, 0.44)]).unwrap();
+        assert!(s.contains("nearer the swapped reading"), "{s}");
+        assert!(s.contains("2D φ = 0.79 at σ̃ = 100"), "{s}");
+        assert!(jamming_sentence(&[]).is_none());
+    }
 }

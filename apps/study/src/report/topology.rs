@@ -149,7 +149,8 @@ impl Figure for DensityFigure {
 }
 
 pub(super) fn fig5_densities(points: &[PointData], out: &Path) -> anyhow::Result<Vec<FigureEntry>> {
-    let (key, group) = pick_drawn_group(points).ok_or_else(|| anyhow::anyhow!("no complete state point"))?;
+    let (key, group) =
+        pick_drawn_group(points).ok_or_else(|| anyhow::anyhow!("no complete state point"))?;
     let mut panels = Vec::new();
     let mut hi: f64 = 0.0;
     for p in &group {
