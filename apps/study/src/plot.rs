@@ -123,6 +123,34 @@ fn tr(v: f64, log: bool) -> Option<f64> {
     }
 }
 
+/// Labelled and grid values of a logarithmic axis over `[lo, hi]`: 1, 2, 5 per decade over
+/// less than 1.5 decades, 1 and 3 up to 3, the powers of ten beyond (plotters' own choice
+/// labels only the powers, which leaves an axis of one decade with one label); the grid at
+/// every 1…9 × 10^k.
+fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
+    if !(lo > 0.0 && hi > lo && lo.is_finite() && hi.is_finite()) {
+        return (Vec::new(), Vec::new());
+    }
+    let decades = (hi / lo).log10();
+    let mantissas: &[f64] = if decades < 1.5 {
+        &[1.0, 2.0, 5.0]
+    } else if decades < 3.0 {
+        &[1.0, 3.0]
+    } else {
+        &[1.0]
+    };
+    let inside = |v: f64| v >= lo * (1.0 - 1e-9) && v <= hi * (1.0 + 1e-9);
+    let (first, last) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    let mut bold = Vec::new();
+    let mut light = Vec::new();
+    for k in first..=last {
+        let p = 10f64.powi(k);
+        bold.extend(mantissas.iter().map(|m| m * p).filter(|&v| inside(v)));
+        light.extend((1..10).map(|m| f64::from(m) * p).filter(|&v| inside(v)));
+    }
+    (bold, light)
+}
+
 fn fmt_num(v: f64) -> String {
     if v == 0.0 {
         return "0".into();
@@ -239,32 +267,20 @@ impl Chart {
         let (lx, ly) = (self.log_x, self.log_y);
         let xd = (inv(xr.0, lx), inv(xr.1, lx));
         let yd = (inv(yr.0, ly), inv(yr.1, ly));
+        let log_axis = |d: (f64, f64)| {
+            let (bold, light) = log_ticks(d.0, d.1);
+            (d.0..d.1)
+                .log_scale()
+                .with_key_points(bold)
+                .with_light_points(light)
+        };
         match (lx, ly) {
             (false, false) => self.draw_in(area, xd.0..xd.1, yd.0..yd.1, xr, yr, bounds.is_none()),
-            (true, false) => self.draw_in(
-                area,
-                (xd.0..xd.1).log_scale(),
-                yd.0..yd.1,
-                xr,
-                yr,
-                bounds.is_none(),
-            ),
-            (false, true) => self.draw_in(
-                area,
-                xd.0..xd.1,
-                (yd.0..yd.1).log_scale(),
-                xr,
-                yr,
-                bounds.is_none(),
-            ),
-            (true, true) => self.draw_in(
-                area,
-                (xd.0..xd.1).log_scale(),
-                (yd.0..yd.1).log_scale(),
-                xr,
-                yr,
-                bounds.is_none(),
-            ),
+            (true, false) => self.draw_in(area, log_axis(xd), yd.0..yd.1, xr, yr, bounds.is_none()),
+            (false, true) => self.draw_in(area, xd.0..xd.1, log_axis(yd), xr, yr, bounds.is_none()),
+            (true, true) => {
+                self.draw_in(area, log_axis(xd), log_axis(yd), xr, yr, bounds.is_none())
+            }
         }
     }
 
@@ -525,6 +541,21 @@ impl Figure for Chart {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn log_axes_get_labels_in_every_decade() {
+        let (bold, light) = log_ticks(13.0, 180.0);
+        assert_eq!(bold, [20.0, 50.0, 100.0]);
+        assert_eq!(light.len(), 9, "{light:?}"); // 20 … 90, 100
+        let (bold, _) = log_ticks(0.005, 2.0);
+        let want = [0.01, 0.03, 0.1, 0.3, 1.0];
+        assert_eq!(bold.len(), want.len(), "{bold:?}");
+        for (b, w) in bold.iter().zip(want) {
+            assert!((b - w).abs() < 1e-12 * w, "{bold:?}");
+        }
+        assert_eq!(log_ticks(1e-3, 1e3).0.len(), 7);
+        assert!(log_ticks(0.0, 1.0).0.is_empty() && log_ticks(2.0, 1.0).0.is_empty());
+    }
     use std::path::Path;
 
     #[test]
