@@ -172,9 +172,9 @@ pub struct Config {
     pub fidelity: Fidelity,
     /// Pairs with reduced gap `ξ = 2h/(a_i+a_j)` below this lubricate (`normal`/`full`).
     pub xi_max: f64,
-    /// Linear solver of the `normal`/`full` levels: `auto` (default: `pcg` for 3D systems of
-    /// more than 1000 particles, `cholesky` otherwise), `cholesky` (sparse, one factorisation per
-    /// step), `lagged` (a factor reused as conjugate-gradient preconditioner while it pays)
+    /// Linear solver of the `normal`/`full` levels: `auto` (default: `sparsified` in 3D,
+    /// `cholesky` in 2D), `cholesky` (sparse, one factorisation per step), `sparsified`
+    /// (conjugate gradients preconditioned by the factor of the strong couplings), `lagged` (a factor reused as conjugate-gradient preconditioner while it pays)
     /// or `pcg` (block-Jacobi conjugate gradients). The drag level always uses its
     /// diagonal-preconditioned CG.
     pub solver: SolverMethod,

@@ -159,10 +159,11 @@ struct RunArgs {
     /// Lubrication range in reduced gap ξ = 2h/(a_i+a_j) (normal/full; default 0.5).
     #[arg(long = "xi-max")]
     xi_max: Option<f64>,
-    /// Linear solver of normal/full: auto (default: pcg for 3D N > 1000, else cholesky),
-    /// cholesky, lagged (a factor reused as CG preconditioner over several steps) or pcg
+    /// Linear solver of normal/full: auto (default: sparsified in 3D, cholesky in 2D),
+    /// cholesky, sparsified (CG preconditioned by the factor of the strong couplings),
+    /// lagged (a factor reused as CG preconditioner over several steps) or pcg
     /// (block-Jacobi CG).
-    #[arg(long, value_parser = ["auto", "cholesky", "lagged", "pcg"])]
+    #[arg(long, value_parser = ["auto", "cholesky", "sparsified", "lagged", "pcg"])]
     solver: Option<String>,
     /// Frame format: columnar (Parquet chunks) or lfdem (Parquet plus LF_DEM text).
     #[arg(long, value_parser = ["columnar", "lfdem"])]

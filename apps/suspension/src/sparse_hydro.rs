@@ -26,8 +26,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SolverMethod {
-    /// The measured fastest for the system: `pcg` in 3D above [`AUTO_PCG_ABOVE_3D`]
-    /// particles (where the 3D factor's fill outgrows CG's iterations), `cholesky` otherwise.
+    /// The measured fastest for the system: `sparsified` in 3D (where the whole matrix's
+    /// factor fills in), `cholesky` in 2D (where it stays cheap; see [`SolverMethod::resolve`]).
     Auto,
     /// Sparse Cholesky (faer, AMD ordering, symbolic reuse): one factorisation per step.
     Cholesky,
@@ -41,7 +41,22 @@ pub enum SolverMethod {
     /// iterations), after [`LAG_MAX_AGE`] steps, and at every checkpoint (so that a resumed
     /// run repeats the uninterrupted one bit for bit).
     Lagged,
+    /// Conjugate gradients (to 10⁻¹², warm-started) preconditioned by the factor of this
+    /// step's matrix without its weak couplings ([`SPARSIFY_KEEP`]): a far sparser factor
+    /// than the whole matrix's, redone every step.
+    Sparsified,
 }
+
+/// Pair blocks whose largest entry is below this fraction of their particles' diagonal are
+/// left out of the `sparsified` preconditioner. Measured (3D N = 500, φ = 0.56, σ̃ = 10, one
+/// core, `examples/step_cost`): 0.1 leaves a factor of 0.43 M entries and 32 iterations a
+/// solve (222 ms a midpoint step), 0.2 61 k and 49 (40 ms), 0.3 24 k and 55 (27 ms), 0.5 no
+/// fill at all (the strong pairs form a forest) and 66 (30 ms), 1 126 iterations (48 ms);
+/// the whole matrix's Cholesky factor, 1.4 M entries, 56 ms.
+pub const SPARSIFY_KEEP: f64 = 0.3;
+
+/// A `sparsified` solve still unconverged after this many iterations is redone directly.
+const SPARSIFIED_GIVE_UP_ITERATIONS: usize = 400;
 
 /// A factor is never used as preconditioner for more steps than this.
 pub const LAG_MAX_AGE: usize = 200;
@@ -68,14 +83,18 @@ impl SolverMethod {
             SolverMethod::Cholesky => "cholesky",
             SolverMethod::Pcg => "pcg",
             SolverMethod::Lagged => "lagged",
+            SolverMethod::Sparsified => "sparsified",
         }
     }
 
-    /// The method `Auto` stands for in `dim` dimensions with `particles` particles (any other
-    /// method stands for itself).
-    pub fn resolve(self, dim: usize, particles: usize) -> SolverMethod {
+    /// The method `Auto` stands for in `dim` dimensions (any other method stands for itself).
+    /// Measured per midpoint step, one core (`examples/step_cost`, φ = 0.56 / φ_A = 0.78,
+    /// `full`): 3D N = 500 σ̃ = 10 `sparsified` 27 ms against `cholesky` 56 ms, σ̃ = 1 27 against
+    /// 58; 3D N = 2000 σ̃ = 10 176 against `pcg` 202; 2D N = 2000 σ̃ = 10 `cholesky` 22 against
+    /// `sparsified` 35.
+    pub fn resolve(self, dim: usize) -> SolverMethod {
         match self {
-            SolverMethod::Auto if dim == 3 && particles > AUTO_PCG_ABOVE_3D => SolverMethod::Pcg,
+            SolverMethod::Auto if dim == 3 => SolverMethod::Sparsified,
             SolverMethod::Auto => SolverMethod::Cholesky,
             m => m,
         }
@@ -83,16 +102,17 @@ impl SolverMethod {
 
     /// Parses a config name.
     pub fn parse(name: &str) -> Option<Self> {
-        [Self::Auto, Self::Cholesky, Self::Pcg, Self::Lagged]
-            .into_iter()
-            .find(|m| m.as_str() == name)
+        [
+            Self::Auto,
+            Self::Cholesky,
+            Self::Pcg,
+            Self::Lagged,
+            Self::Sparsified,
+        ]
+        .into_iter()
+        .find(|m| m.as_str() == name)
     }
 }
-
-/// Above this many particles a 3D system is solved by `pcg` under `auto`: measured 3D
-/// φ = 0.56, σ̃ = 10, one core: Cholesky 33 ms vs CG 80 ms per step at N = 500, 669 vs 333 ms
-/// at N = 2000 (Cholesky grows as ≈ N^2.2, CG as ≈ N).
-pub const AUTO_PCG_ABOVE_3D: usize = 1000;
 
 /// Where the lagged method stands with its factor.
 #[derive(Clone, Copy, Debug, Default)]
@@ -114,6 +134,8 @@ pub struct SparseSolver<S: Space> {
     /// Which of the six 3D dofs `[U_x, U_y, U_z, Ω_x, Ω_y, Ω_z]` a particle carries.
     sel: Vec<usize>,
     matrix: Option<SparseResistance>,
+    /// The `sparsified` method's preconditioner matrix and factor.
+    strong: Option<SparseResistance>,
     radii: Vec<f64>,
     pairs: Vec<TensorPair>,
     /// Strain rate per unit γ̇ of `u∞ = γ̇ y x̂`.
@@ -166,9 +188,7 @@ impl<S: Space> SparseSolver<S> {
     /// A solver with the given method; `rotations` says whether the particles' rotations
     /// are unknowns of the solve.
     pub fn new(method: SolverMethod, rotations: bool) -> Self {
-        // `Auto` needs the system size; callers resolve it (an unresolved one means a small
-        // system: Cholesky).
-        let method = method.resolve(S::DIM, 0);
+        let method = method.resolve(S::DIM);
         let sel: Vec<usize> = match (S::DIM, rotations) {
             (2, true) => vec![0, 1, 5],
             (2, false) => vec![0, 1],
@@ -183,6 +203,7 @@ impl<S: Space> SparseSolver<S> {
             rotations,
             sel,
             matrix: None,
+            strong: None,
             radii: Vec::new(),
             pairs: Vec::new(),
             strain_unit,
@@ -211,7 +232,11 @@ impl<S: Space> SparseSolver<S> {
 
     /// Counters of the Cholesky path (symbolic analyses, factorisations, fill).
     pub fn factor_stats(&self) -> FactorStats {
-        self.matrix.as_ref().map(|m| m.stats()).unwrap_or_default()
+        self.strong
+            .as_ref()
+            .or(self.matrix.as_ref())
+            .map(|m| m.stats())
+            .unwrap_or_default()
     }
 
     /// The assembled matrix of the last [`ResistanceSolver::prepare`] (tests, diagnostics).
@@ -329,6 +354,36 @@ impl<S: Space> SparseSolver<S> {
                     }
                 }
             }
+            SolverMethod::Sparsified => {
+                let strong = self
+                    .strong
+                    .as_mut()
+                    .ok_or_else(|| SimError::Solve("solve before prepare".into()))?;
+                let opts = PcgOptions {
+                    tolerance: self.pcg.tolerance,
+                    max_iterations: SPARSIFIED_GIVE_UP_ITERATIONS,
+                };
+                match m.pcg_preconditioned_by(strong, &self.flat, &mut x, nrhs, &opts) {
+                    Ok(info) => {
+                        self.flat = x;
+                        Ok(SolveStats {
+                            iterations: info.iterations,
+                            residual: info.residual,
+                        })
+                    }
+                    Err(_) => {
+                        // The weak couplings matter too much here (or CG broke down):
+                        // factorise the whole matrix and solve directly.
+                        m.factor().map_err(|e| SimError::Solve(e.to_string()))?;
+                        m.solve_multi(&mut self.flat, nrhs)
+                            .map_err(|e| SimError::Solve(e.to_string()))?;
+                        Ok(SolveStats {
+                            iterations: SPARSIFIED_GIVE_UP_ITERATIONS,
+                            residual: 0.0,
+                        })
+                    }
+                }
+            }
             SolverMethod::Pcg => {
                 let mut stats = SolveStats::default();
                 for c in 0..nrhs {
@@ -352,6 +407,7 @@ impl<S: Space> ResistanceSolver<S> for SparseSolver<S> {
             SolverMethod::Cholesky | SolverMethod::Auto => "sparse-cholesky",
             SolverMethod::Pcg => "sparse-pcg",
             SolverMethod::Lagged => "sparse-lagged-cholesky",
+            SolverMethod::Sparsified => "sparse-sparsified-cg",
         }
     }
 
@@ -407,6 +463,13 @@ impl<S: Space> ResistanceSolver<S> for SparseSolver<S> {
         match self.method {
             SolverMethod::Cholesky | SolverMethod::Auto => {
                 m.factor().map_err(err)?;
+            }
+            SolverMethod::Sparsified => {
+                let strong = self
+                    .strong
+                    .get_or_insert_with(|| SparseResistance::new(n, d).expect("valid shape"));
+                m.strong_part_into(SPARSIFY_KEEP, strong);
+                strong.factor().map_err(err)?;
             }
             SolverMethod::Lagged if self.lag.refresh || !m.has_factor() => {
                 m.factor().map_err(err)?;
@@ -495,7 +558,7 @@ impl<S: Space> ResistanceSolver<S> for SparseSolver<S> {
     }
 
     fn factor_stats(&self) -> Option<FactorStats> {
-        self.matrix.as_ref().map(|m| m.stats())
+        Some(SparseSolver::factor_stats(self))
     }
 
     fn stresslet_sum(&self, q: &[Gen<S>], rate: f64) -> Matrix3<f64> {

@@ -310,6 +310,10 @@ pub struct SparseResistance {
     dirty: bool,
     stats: FactorStats,
     order: Vec<u32>,
+    /// Factorise column by column instead of in dense supernodes: faster for a factor with
+    /// little fill (the strong part of [`SparseResistance::strong_part_into`]), whose
+    /// supernodes are too small for dense kernels to pay.
+    simplicial: bool,
 }
 
 impl std::fmt::Debug for SparseResistance {
@@ -362,6 +366,7 @@ impl SparseResistance {
             dirty: true,
             stats: FactorStats::default(),
             order: Vec::new(),
+            simplicial: false,
         })
     }
 
@@ -564,13 +569,25 @@ impl SparseResistance {
                 });
             }
         }
-        let d = self.d;
-        let dd = d * d;
-        for i in 0..self.n {
-            let b = &self.diag[i * dd..(i + 1) * dd];
-            let xi = &x[i * d..(i + 1) * d];
-            for r in 0..d {
-                y[i * d + r] = (0..d).map(|c| b[r * d + c] * xi[c]).sum();
+        // The block size as a constant, so that the block loops unroll (the product is the
+        // inner loop of the iterative solvers).
+        match self.d {
+            2 => self.apply_blocks::<2>(x, y),
+            3 => self.apply_blocks::<3>(x, y),
+            _ => self.apply_blocks::<6>(x, y),
+        }
+        Ok(())
+    }
+
+    fn apply_blocks<const D: usize>(&self, x: &[f64], y: &mut [f64]) {
+        let dd = D * D;
+        for ((yi, xi), b) in y
+            .chunks_exact_mut(D)
+            .zip(x.chunks_exact(D))
+            .zip(self.diag.chunks_exact(dd))
+        {
+            for r in 0..D {
+                yi[r] = (0..D).map(|c| b[r * D + c] * xi[c]).sum();
             }
         }
         for blk in &self.blocks {
@@ -578,17 +595,24 @@ impl SparseResistance {
                 continue;
             }
             let b = &self.off[blk.start..blk.start + dd];
-            let (lo, hi) = (blk.lo as usize * d, blk.hi as usize * d);
-            for r in 0..d {
-                let mut acc = 0.0;
-                for c in 0..d {
-                    acc += b[r * d + c] * x[hi + c];
-                    y[hi + c] += b[r * d + c] * x[lo + r];
+            let (lo, hi) = (blk.lo as usize * D, blk.hi as usize * D);
+            let xl: [f64; D] = x[lo..lo + D].try_into().expect("D entries");
+            let xh: [f64; D] = x[hi..hi + D].try_into().expect("D entries");
+            let mut yl = [0.0; D];
+            let mut yh = [0.0; D];
+            for r in 0..D {
+                for c in 0..D {
+                    yl[r] += b[r * D + c] * xh[c];
+                    yh[c] += b[r * D + c] * xl[r];
                 }
-                y[lo + r] += acc;
+            }
+            for (t, v) in y[lo..lo + D].iter_mut().zip(yl) {
+                *t += v;
+            }
+            for (t, v) in y[hi..hi + D].iter_mut().zip(yh) {
+                *t += v;
             }
         }
-        Ok(())
     }
 
     /// The assembled matrix as a dense nalgebra matrix (for tests and small checks).
@@ -725,7 +749,11 @@ impl SparseResistance {
         // pattern): both measured fastest on the lubricated matrices.
         let (fwd, inv) = self.block_amd(&keys, &block_col)?;
         let ordering = SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(&fwd, &inv, nd));
-        let threshold = SupernodalThreshold::FORCE_SUPERNODAL;
+        let threshold = if self.simplicial {
+            SupernodalThreshold::FORCE_SIMPLICIAL
+        } else {
+            SupernodalThreshold::FORCE_SUPERNODAL
+        };
         let symbolic = factorize_symbolic_cholesky(
             pattern,
             Side::Upper,
@@ -967,6 +995,64 @@ impl SparseResistance {
         );
         self.cache = Some(cache);
         info
+    }
+
+    /// Writes into `out` this matrix without its weak couplings: every diagonal block as it
+    /// is, and only the pair blocks whose largest entry reaches `keep` times the smaller of
+    /// the two particles' first diagonal entries. Each pair's matrix is positive semidefinite
+    /// and stays so without its off-diagonal block, so `out` is positive definite whenever
+    /// this matrix is; its factor is far sparser and preconditions conjugate gradients on the
+    /// whole matrix ([`SparseResistance::pcg_preconditioned_by`]).
+    pub fn strong_part_into(&self, keep: f64, out: &mut SparseResistance) {
+        if out.n != self.n || out.d != self.d {
+            *out = SparseResistance::new(self.n, self.d).expect("same shape as a valid matrix");
+        }
+        out.simplicial = true;
+        let d = self.d;
+        let dd = d * d;
+        out.diag.copy_from_slice(&self.diag);
+        out.blocks.clear();
+        out.off.clear();
+        out.dirty = true;
+        for b in &self.blocks {
+            if b.start == usize::MAX {
+                continue;
+            }
+            let block = &self.off[b.start..b.start + dd];
+            let largest = block.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let scale = self.diag[b.lo as usize * dd].min(self.diag[b.hi as usize * dd]);
+            if largest >= keep * scale {
+                let start = out.push_block(b.lo as usize, b.hi as usize);
+                out.off[start..start + dd].copy_from_slice(block);
+            }
+        }
+    }
+
+    /// Conjugate gradients on this matrix for `nrhs ≤ 2` right-hand sides (as
+    /// [`SparseResistance::pcg_with_factor`]), preconditioned by the factor held by `pre`
+    /// (see [`SparseResistance::strong_part_into`]).
+    pub fn pcg_preconditioned_by(
+        &self,
+        pre: &mut SparseResistance,
+        b: &[f64],
+        x: &mut [f64],
+        nrhs: usize,
+        opts: &PcgOptions,
+    ) -> Result<SolveInfo, SolveError> {
+        if !pre.has_factor() || pre.dofs() != self.dofs() || nrhs > 2 {
+            return Err(SolveError::NotFactored);
+        }
+        let nd = self.dofs();
+        let cache = pre.cache.as_mut().expect("checked by has_factor");
+        block_cg(
+            nd,
+            nrhs,
+            b,
+            x,
+            opts,
+            |v, y| self.apply(v, y),
+            |z| cache.precondition(z, nd, nrhs),
+        )
     }
 
     /// The inverses of the diagonal blocks (row-major), the block-Jacobi preconditioner.

@@ -25,6 +25,7 @@ fn the_solve_balances_forces_to_1e_10_relative() {
             SolverMethod::Cholesky,
             SolverMethod::Lagged,
             SolverMethod::Pcg,
+            SolverMethod::Sparsified,
         ] {
             let c = Config {
                 solver,
@@ -47,6 +48,35 @@ fn the_solve_balances_forces_to_1e_10_relative() {
         });
         assert!(worst < 1e-10, "3D {fidelity:?}: {worst:e}");
     }
+}
+
+#[test]
+fn the_sparsified_solve_follows_the_direct_one() {
+    // Same scene, same steps: the two solvers differ by the CG tolerance (10⁻¹²) only, so
+    // over a short run (before the dynamics' chaos amplifies it) the states agree closely.
+    let run = |solver| {
+        let c = Config {
+            solver,
+            ..cfg(3, 60, 0.56, 10.0, Fidelity::Full)
+        };
+        let mut s = Simulation::<Dim3>::new(&c).unwrap();
+        let mut iterations = 0;
+        steps(&mut s, 40, |s| iterations += s.state().iterations);
+        (s.positions().to_vec(), s.strain(), iterations)
+    };
+    let (direct, strain_direct, _) = run(SolverMethod::Cholesky);
+    let (cg, strain_cg, iterations) = run(SolverMethod::Sparsified);
+    assert!(
+        iterations > 40,
+        "the sparsified solve iterates: {iterations}"
+    );
+    assert!((strain_direct - strain_cg).abs() < 1e-9 * strain_direct);
+    let worst = direct
+        .iter()
+        .zip(&cg)
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-8, "largest position difference {worst:e}");
 }
 
 /// The sparse solver prepared with a simulation's current pairs.
@@ -398,17 +428,14 @@ fn resume_after_a_kill_is_bit_identical_at_full() {
 }
 
 #[test]
-fn auto_solver_is_cholesky_except_for_large_3d_systems() {
-    use suspension::sparse_hydro::AUTO_PCG_ABOVE_3D;
+fn auto_solver_is_cholesky_in_2d_and_sparsified_in_3d() {
     let auto = SolverMethod::Auto;
-    assert_eq!(auto.resolve(2, 100_000), SolverMethod::Cholesky);
-    assert_eq!(auto.resolve(3, AUTO_PCG_ABOVE_3D), SolverMethod::Cholesky);
-    assert_eq!(auto.resolve(3, AUTO_PCG_ABOVE_3D + 1), SolverMethod::Pcg);
-    assert_eq!(
-        SolverMethod::Lagged.resolve(3, 10_000),
-        SolverMethod::Lagged
-    );
+    assert_eq!(auto.resolve(2), SolverMethod::Cholesky);
+    assert_eq!(auto.resolve(3), SolverMethod::Sparsified);
+    assert_eq!(SolverMethod::Lagged.resolve(3), SolverMethod::Lagged);
     assert_eq!(Config::default().solver, auto);
     let s = Simulation::<Dim3>::new(&cfg(3, 60, 0.56, 1.0, Fidelity::Full)).unwrap();
+    assert_eq!(s.solver().name(), "sparse-sparsified-cg");
+    let s = Simulation::<Dim2>::new(&cfg(2, 60, 0.78, 1.0, Fidelity::Full)).unwrap();
     assert_eq!(s.solver().name(), "sparse-cholesky");
 }

@@ -711,6 +711,62 @@ fn an_earlier_factor_preconditions_cg_on_a_changed_matrix() {
 }
 
 #[test]
+fn the_strong_part_is_positive_definite_and_preconditions_cg_to_the_direct_answer() {
+    for (dim, n, seed) in [(2, 30, 5), (3, 27, 6)] {
+        let c = random_config(n, dim, seed, LubricationLevel::Full);
+        let mut m = assemble(&c, dim);
+        let nd = m.dofs();
+        let mut strong = SparseResistance::new(1, 2).unwrap();
+        // keep = 0 keeps every block: the strong part is the matrix itself.
+        m.strong_part_into(0.0, &mut strong);
+        assert_eq!(strong.to_dense(), m.to_dense());
+        m.strong_part_into(0.5, &mut strong);
+        assert!(
+            strong.pair_blocks() < m.pair_blocks() && strong.pair_blocks() > 0,
+            "{dim}D: {} of {} blocks kept",
+            strong.pair_blocks(),
+            m.pair_blocks()
+        );
+        // Same diagonal blocks, and positive definite (its Cholesky succeeds; the dense
+        // eigenvalues agree).
+        let (full, part) = (m.to_dense(), strong.to_dense());
+        for k in 0..nd {
+            assert_eq!(full[(k, k)], part[(k, k)]);
+        }
+        assert!(part.clone().symmetric_eigenvalues().min() > 0.0);
+        let mut x = vec![0.0; 2 * nd];
+        let opts = PcgOptions {
+            tolerance: 1e-12,
+            max_iterations: 500,
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let b: Vec<f64> = (0..2 * nd).map(|_| rng.gen_range(-1.0..1.0)).collect();
+        assert!(matches!(
+            m.pcg_preconditioned_by(&mut strong, &b, &mut x, 2, &opts),
+            Err(SolveError::NotFactored)
+        ));
+        strong.factor().unwrap();
+        let info = m
+            .pcg_preconditioned_by(&mut strong, &b, &mut x, 2, &opts)
+            .unwrap();
+        assert!(info.iterations > 1 && info.residual < 1e-12, "{info:?}");
+        m.factor().unwrap();
+        for k in 0..2 {
+            let col = k * nd..(k + 1) * nd;
+            let mut direct = b[col.clone()].to_vec();
+            m.solve(&mut direct).unwrap();
+            let xmax = direct.iter().map(|v| v.abs()).fold(0.0, f64::max);
+            let err = direct
+                .iter()
+                .zip(&x[col])
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            assert!(err < 1e-9 * xmax, "{dim}D column {k}: {err:e}");
+        }
+    }
+}
+
+#[test]
 fn symbolic_analysis_is_reused_while_the_pattern_is_unchanged() {
     let c = random_config(20, 2, 8, LubricationLevel::Full);
     let mut m = assemble(&c, 2);
