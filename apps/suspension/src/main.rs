@@ -159,7 +159,8 @@ struct RunArgs {
     /// Lubrication range in reduced gap ξ = 2h/(a_i+a_j) (normal/full; default 0.5).
     #[arg(long = "xi-max")]
     xi_max: Option<f64>,
-    /// Linear solver of normal/full: auto (default: sparsified in 3D, cholesky in 2D),
+    /// Linear solver of normal/full: auto (default: cholesky in 2D, sparsified in
+    /// 3D up to 3000 particles, pcg above),
     /// cholesky, sparsified (CG preconditioned by the factor of the strong couplings),
     /// lagged (a factor reused as CG preconditioner over several steps) or pcg
     /// (block-Jacobi CG).

@@ -535,7 +535,7 @@ impl<S: Space> Simulation<S> {
             solver: match lubrication {
                 None => Box::new(DragSolver::<S>::new()),
                 Some(l) => Box::new(SparseSolver::<S>::new(
-                    config.solver.resolve(S::DIM),
+                    config.solver.resolve(S::DIM, n),
                     l.rotations,
                 )),
             },

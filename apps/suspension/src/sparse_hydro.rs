@@ -26,8 +26,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SolverMethod {
-    /// The measured fastest for the system: `sparsified` in 3D (where the whole matrix's
-    /// factor fills in), `cholesky` in 2D (where it stays cheap; see [`SolverMethod::resolve`]).
+    /// The measured fastest for the system: `sparsified` in 3D up to [`AUTO_PCG_ABOVE_3D`]
+    /// particles and `pcg` above (where the whole matrix's factor fills in), `cholesky` in 2D
+    /// (where it stays cheap; see [`SolverMethod::resolve`]).
     Auto,
     /// Sparse Cholesky (faer, AMD ordering, symbolic reuse): one factorisation per step.
     Cholesky,
@@ -54,6 +55,14 @@ pub enum SolverMethod {
 /// fill at all (the strong pairs form a forest) and 66 (30 ms), 1 126 iterations (48 ms);
 /// the whole matrix's Cholesky factor, 1.4 M entries, 56 ms.
 pub const SPARSIFY_KEEP: f64 = 0.3;
+
+/// The strong part is thinned (its threshold doubled) until its factor holds at most this many
+/// times its own entries: measured 1.1 at 3D N = 500, 1.4 at N = 2000, 7 at N = 5000, where
+/// the factor of 2.5 M entries made a step 2.6× slower than block-Jacobi CG.
+const SPARSIFY_MAX_FILL: f64 = 2.0;
+
+/// The largest threshold the thinning goes to (where nearly only contacts are kept).
+const SPARSIFY_KEEP_MAX: f64 = 2.4;
 
 /// A `sparsified` solve still unconverged after this many iterations is redone directly.
 const SPARSIFIED_GIVE_UP_ITERATIONS: usize = 400;
@@ -87,13 +96,15 @@ impl SolverMethod {
         }
     }
 
-    /// The method `Auto` stands for in `dim` dimensions (any other method stands for itself).
-    /// Measured per midpoint step, one core (`examples/step_cost`, φ = 0.56 / φ_A = 0.78,
-    /// `full`): 3D N = 500 σ̃ = 10 `sparsified` 27 ms against `cholesky` 56 ms, σ̃ = 1 27 against
-    /// 58; 3D N = 2000 σ̃ = 10 176 against `pcg` 202; 2D N = 2000 σ̃ = 10 `cholesky` 22 against
-    /// `sparsified` 35.
-    pub fn resolve(self, dim: usize) -> SolverMethod {
+    /// The method `Auto` stands for with `particles` particles in `dim` dimensions (any other
+    /// method stands for itself). Measured per midpoint step, one core (`examples/step_cost`,
+    /// φ = 0.56 / φ_A = 0.78, `full`, σ̃ = 10 unless said): 3D N = 500 `sparsified` 27 ms
+    /// against `cholesky` 56 ms (σ̃ = 1: 27 against 58); 3D N = 2000 `sparsified` 176 against
+    /// `pcg` 202; 2D N = 2000 `cholesky` 22 against `sparsified` 35; and per Euler step 3D
+    /// N = 5000 `pcg` 337 against `sparsified` 399.
+    pub fn resolve(self, dim: usize, particles: usize) -> SolverMethod {
         match self {
+            SolverMethod::Auto if dim == 3 && particles > AUTO_PCG_ABOVE_3D => SolverMethod::Pcg,
             SolverMethod::Auto if dim == 3 => SolverMethod::Sparsified,
             SolverMethod::Auto => SolverMethod::Cholesky,
             m => m,
@@ -113,6 +124,11 @@ impl SolverMethod {
         .find(|m| m.as_str() == name)
     }
 }
+
+/// Above this many particles a 3D system is solved by `pcg` under `auto`, `sparsified` below:
+/// where the two measured ratios (0.87 at N = 2000, 1.18 at 5000; [`SolverMethod::resolve`])
+/// cross, interpolated in log N.
+pub const AUTO_PCG_ABOVE_3D: usize = 3000;
 
 /// Where the lagged method stands with its factor.
 #[derive(Clone, Copy, Debug, Default)]
@@ -188,7 +204,9 @@ impl<S: Space> SparseSolver<S> {
     /// A solver with the given method; `rotations` says whether the particles' rotations
     /// are unknowns of the solve.
     pub fn new(method: SolverMethod, rotations: bool) -> Self {
-        let method = method.resolve(S::DIM);
+        // `Auto` needs the system size; callers resolve it (an unresolved one means a small
+        // system).
+        let method = method.resolve(S::DIM, 0);
         let sel: Vec<usize> = match (S::DIM, rotations) {
             (2, true) => vec![0, 1, 5],
             (2, false) => vec![0, 1],
@@ -468,7 +486,18 @@ impl<S: Space> ResistanceSolver<S> for SparseSolver<S> {
                 let strong = self
                     .strong
                     .get_or_insert_with(|| SparseResistance::new(n, d).expect("valid shape"));
-                m.strong_part_into(SPARSIFY_KEEP, strong);
+                // Where the strong pairs percolate into a 3D network (large systems), the
+                // factor fills in as the whole matrix's does: drop more until it does not.
+                let mut keep = SPARSIFY_KEEP;
+                loop {
+                    m.strong_part_into(keep, strong);
+                    if keep >= SPARSIFY_KEEP_MAX
+                        || strong.fill_ratio().map_err(err)? <= SPARSIFY_MAX_FILL
+                    {
+                        break;
+                    }
+                    keep *= 2.0;
+                }
                 strong.factor().map_err(err)?;
             }
             SolverMethod::Lagged if self.lag.refresh || !m.has_factor() => {

@@ -100,6 +100,13 @@ pub enum SolveError {
     Backend(String),
 }
 
+/// faer goes supernodal when the factorisation's flops per factor entry exceed 40 times this.
+/// At 0.25 (10 flops per entry) the strong part of a 3D N = 500 or 2000 system (≈ 4–7 flops
+/// per entry) is factorised column by column, 2.5× faster than in supernodes, while the
+/// 3D N = 5000 strong part, whose strong network percolates and fills in (2.5 M entries),
+/// goes supernodal.
+const LITTLE_FILL_SUPERNODAL_THRESHOLD: SupernodalThreshold = SupernodalThreshold(0.25);
+
 /// Which linear solver [`SparseResistance::solve_with`] uses.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Method {
@@ -310,10 +317,10 @@ pub struct SparseResistance {
     dirty: bool,
     stats: FactorStats,
     order: Vec<u32>,
-    /// Factorise column by column instead of in dense supernodes: faster for a factor with
-    /// little fill (the strong part of [`SparseResistance::strong_part_into`]), whose
-    /// supernodes are too small for dense kernels to pay.
-    simplicial: bool,
+    /// The matrix is expected to fill in little (the strong part of
+    /// [`SparseResistance::strong_part_into`]): factorise column by column unless the fill
+    /// makes dense supernodes pay (faer's flop rule, [`LITTLE_FILL_SUPERNODAL_THRESHOLD`]).
+    little_fill: bool,
 }
 
 impl std::fmt::Debug for SparseResistance {
@@ -366,7 +373,7 @@ impl SparseResistance {
             dirty: true,
             stats: FactorStats::default(),
             order: Vec::new(),
-            simplicial: false,
+            little_fill: false,
         })
     }
 
@@ -749,8 +756,8 @@ impl SparseResistance {
         // pattern): both measured fastest on the lubricated matrices.
         let (fwd, inv) = self.block_amd(&keys, &block_col)?;
         let ordering = SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(&fwd, &inv, nd));
-        let threshold = if self.simplicial {
-            SupernodalThreshold::FORCE_SIMPLICIAL
+        let threshold = if self.little_fill {
+            LITTLE_FILL_SUPERNODAL_THRESHOLD
         } else {
             SupernodalThreshold::FORCE_SUPERNODAL
         };
@@ -783,9 +790,9 @@ impl SparseResistance {
         })
     }
 
-    /// Numeric Cholesky factorisation of the current values. The symbolic analysis is reused
-    /// when the pattern (the set of pairs, values or not) is that of the previous call.
-    pub fn factor(&mut self) -> Result<FactorStats, SolveError> {
+    /// The symbolic analysis of the current pattern (reused when it is the previous one's);
+    /// whether it was reused.
+    fn analyse(&mut self) -> Result<bool, SolveError> {
         let (keys, block_col) = self.pattern();
         let reuse = matches!(&self.cache, Some(c) if c.keys == keys);
         if !reuse {
@@ -796,6 +803,22 @@ impl SparseResistance {
             self.stats.symbolic_seconds += clock.elapsed().as_secs_f64();
             self.cache = Some(cache);
         }
+        Ok(reuse)
+    }
+
+    /// Stored entries of the factor over stored entries of the matrix (upper triangle) for the
+    /// current pattern, from its symbolic analysis (which [`SparseResistance::factor`] then
+    /// reuses): 1 when nothing fills in.
+    pub fn fill_ratio(&mut self) -> Result<f64, SolveError> {
+        self.analyse()?;
+        let cache = self.cache.as_ref().expect("analyse sets the cache");
+        Ok(cache.symbolic.len_val() as f64 / cache.row_idx.len().max(1) as f64)
+    }
+
+    /// Numeric Cholesky factorisation of the current values. The symbolic analysis is reused
+    /// when the pattern (the set of pairs, values or not) is that of the previous call.
+    pub fn factor(&mut self) -> Result<FactorStats, SolveError> {
+        let reuse = self.analyse()?;
         self.stats.reused_symbolic = reuse;
         let d = self.d;
         let dd = d * d;
@@ -1007,7 +1030,7 @@ impl SparseResistance {
         if out.n != self.n || out.d != self.d {
             *out = SparseResistance::new(self.n, self.d).expect("same shape as a valid matrix");
         }
-        out.simplicial = true;
+        out.little_fill = true;
         let d = self.d;
         let dd = d * d;
         out.diag.copy_from_slice(&self.diag);

@@ -428,11 +428,16 @@ fn resume_after_a_kill_is_bit_identical_at_full() {
 }
 
 #[test]
-fn auto_solver_is_cholesky_in_2d_and_sparsified_in_3d() {
+fn auto_solver_is_cholesky_in_2d_sparsified_in_3d_and_pcg_for_large_3d_systems() {
+    use suspension::sparse_hydro::AUTO_PCG_ABOVE_3D;
     let auto = SolverMethod::Auto;
-    assert_eq!(auto.resolve(2), SolverMethod::Cholesky);
-    assert_eq!(auto.resolve(3), SolverMethod::Sparsified);
-    assert_eq!(SolverMethod::Lagged.resolve(3), SolverMethod::Lagged);
+    assert_eq!(auto.resolve(2, 100_000), SolverMethod::Cholesky);
+    assert_eq!(auto.resolve(3, AUTO_PCG_ABOVE_3D), SolverMethod::Sparsified);
+    assert_eq!(auto.resolve(3, AUTO_PCG_ABOVE_3D + 1), SolverMethod::Pcg);
+    assert_eq!(
+        SolverMethod::Lagged.resolve(3, 10_000),
+        SolverMethod::Lagged
+    );
     assert_eq!(Config::default().solver, auto);
     let s = Simulation::<Dim3>::new(&cfg(3, 60, 0.56, 1.0, Fidelity::Full)).unwrap();
     assert_eq!(s.solver().name(), "sparse-sparsified-cg");

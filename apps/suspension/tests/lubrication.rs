@@ -734,6 +734,12 @@ fn the_strong_part_is_positive_definite_and_preconditions_cg_to_the_direct_answe
             assert_eq!(full[(k, k)], part[(k, k)]);
         }
         assert!(part.clone().symmetric_eigenvalues().min() > 0.0);
+        // Fewer couplings fill in less.
+        let (whole_fill, strong_fill) = (m.fill_ratio().unwrap(), strong.fill_ratio().unwrap());
+        assert!(
+            whole_fill > strong_fill && strong_fill >= 1.0,
+            "{dim}D fill: whole {whole_fill}, strong {strong_fill}"
+        );
         let mut x = vec![0.0; 2 * nd];
         let opts = PcgOptions {
             tolerance: 1e-12,
