@@ -12,8 +12,10 @@
 //! once per step and that factor serves both right-hand sides of the stress-control split;
 //! the symbolic analysis is reused while the set of coupled pairs is unchanged);
 //! block-Jacobi preconditioned conjugate gradients warm-started from the previous step;
-//! conjugate gradients preconditioned by an earlier step's factor (`lagged`); and `auto`,
-//! the default, which takes CG for large 3D systems and Cholesky otherwise.
+//! conjugate gradients preconditioned by an earlier step's factor (`lagged`); conjugate
+//! gradients preconditioned by the factor of this step's strong couplings (`sparsified`); and
+//! `auto`, the default: Cholesky in 2D, `sparsified` in 3D, block-Jacobi CG for large 3D
+//! systems.
 
 use crate::error::SimError;
 use crate::hydro::{HydroProblem, ResistanceSolver, SolveStats, TensorPair};
@@ -360,11 +362,9 @@ impl<S: Space> SparseSolver<S> {
                         })
                     }
                     Err(_) => {
-                        // The old factor no longer serves (or CG broke down): factorise
-                        // this matrix and solve directly.
-                        m.factor().map_err(|e| SimError::Solve(e.to_string()))?;
+                        // The old factor no longer serves (or CG broke down).
+                        factor_and_solve(m, &mut self.flat, nrhs)?;
                         self.lag = Lag::default();
-                        direct(m, &mut self.flat)?;
                         Ok(SolveStats {
                             iterations: LAG_GIVE_UP_ITERATIONS,
                             residual: 0.0,
@@ -390,11 +390,8 @@ impl<S: Space> SparseSolver<S> {
                         })
                     }
                     Err(_) => {
-                        // The weak couplings matter too much here (or CG broke down):
-                        // factorise the whole matrix and solve directly.
-                        m.factor().map_err(|e| SimError::Solve(e.to_string()))?;
-                        m.solve_multi(&mut self.flat, nrhs)
-                            .map_err(|e| SimError::Solve(e.to_string()))?;
+                        // The weak couplings matter too much here (or CG broke down).
+                        factor_and_solve(m, &mut self.flat, nrhs)?;
                         Ok(SolveStats {
                             iterations: SPARSIFIED_GIVE_UP_ITERATIONS,
                             residual: 0.0,
@@ -417,6 +414,17 @@ impl<S: Space> SparseSolver<S> {
             }
         }
     }
+}
+
+/// The fallback of the iterative methods: factorise the whole matrix and solve directly.
+fn factor_and_solve(
+    m: &mut SparseResistance,
+    flat: &mut [f64],
+    nrhs: usize,
+) -> Result<(), SimError> {
+    let err = |e: crate::sparse_solve::SolveError| SimError::Solve(e.to_string());
+    m.factor().map_err(err)?;
+    m.solve_multi(flat, nrhs).map_err(err)
 }
 
 impl<S: Space> ResistanceSolver<S> for SparseSolver<S> {

@@ -1006,8 +1006,22 @@ impl SparseResistance {
         }
         // The factor is moved out for the duration, so that the operator can be borrowed.
         let mut cache = self.cache.take().expect("checked by has_factor");
+        let info = self.cg_with(&mut cache, b, x, nrhs, opts);
+        self.cache = Some(cache);
+        info
+    }
+
+    /// Conjugate gradients on this matrix preconditioned by the factor in `cache`.
+    fn cg_with(
+        &self,
+        cache: &mut CholeskyCache,
+        b: &[f64],
+        x: &mut [f64],
+        nrhs: usize,
+        opts: &PcgOptions,
+    ) -> Result<SolveInfo, SolveError> {
         let nd = self.dofs();
-        let info = block_cg(
+        block_cg(
             nd,
             nrhs,
             b,
@@ -1015,9 +1029,7 @@ impl SparseResistance {
             opts,
             |v, y| self.apply(v, y),
             |z| cache.precondition(z, nd, nrhs),
-        );
-        self.cache = Some(cache);
-        info
+        )
     }
 
     /// Writes into `out` this matrix without its weak couplings: every diagonal block as it
@@ -1065,17 +1077,8 @@ impl SparseResistance {
         if !pre.has_factor() || pre.dofs() != self.dofs() || nrhs > 2 {
             return Err(SolveError::NotFactored);
         }
-        let nd = self.dofs();
         let cache = pre.cache.as_mut().expect("checked by has_factor");
-        block_cg(
-            nd,
-            nrhs,
-            b,
-            x,
-            opts,
-            |v, y| self.apply(v, y),
-            |z| cache.precondition(z, nd, nrhs),
-        )
+        self.cg_with(cache, b, x, nrhs, opts)
     }
 
     /// The inverses of the diagonal blocks (row-major), the block-Jacobi preconditioner.
