@@ -58,7 +58,17 @@ fn bench_full_steps(c: &mut Criterion) {
         (3, 2000, 0.56),
     ];
     for (dim, n, phi) in sizes {
-        for solver in [SolverMethod::Cholesky, SolverMethod::Lagged] {
+        // `sparsified`, the 3D default, loses to Cholesky in 2D (README, "Cost per step").
+        let solvers: &[SolverMethod] = if dim == 3 {
+            &[
+                SolverMethod::Cholesky,
+                SolverMethod::Lagged,
+                SolverMethod::Sparsified,
+            ]
+        } else {
+            &[SolverMethod::Cholesky, SolverMethod::Lagged]
+        };
+        for &solver in solvers {
             let c = Config {
                 solver,
                 ..full(dim, n, phi)
