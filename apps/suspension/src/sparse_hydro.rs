@@ -161,7 +161,8 @@ pub struct SparseSolver<S: Space> {
     flat: Vec<f64>,
     flat2: Vec<f64>,
     block: Vec<f64>,
-    /// Conjugate-gradient stopping rule (the PCG method).
+    /// Conjugate-gradient stopping rule (the PCG method; the tolerance and, capped by their
+    /// give-up counts, the iterations of `lagged` and `sparsified` too).
     pub pcg: PcgOptions,
     lag: Lag,
     _space: std::marker::PhantomData<S>,
@@ -379,7 +380,7 @@ impl<S: Space> SparseSolver<S> {
                     .ok_or_else(|| SimError::Solve("solve before prepare".into()))?;
                 let opts = PcgOptions {
                     tolerance: self.pcg.tolerance,
-                    max_iterations: SPARSIFIED_GIVE_UP_ITERATIONS,
+                    max_iterations: self.pcg.max_iterations.min(SPARSIFIED_GIVE_UP_ITERATIONS),
                 };
                 match m.pcg_preconditioned_by(strong, &self.flat, &mut x, nrhs, &opts) {
                     Ok(info) => {

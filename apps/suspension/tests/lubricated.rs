@@ -79,6 +79,56 @@ fn the_sparsified_solve_follows_the_direct_one() {
     assert!(worst < 1e-8, "largest position difference {worst:e}");
 }
 
+#[test]
+fn an_unconverged_sparsified_solve_falls_back_to_the_direct_answer() {
+    let mut s = Simulation::<Dim3>::new(&cfg(3, 60, 0.56, 10.0, Fidelity::Full)).unwrap();
+    steps(&mut s, 30, |_| {});
+    s.compute().unwrap();
+    let problem = HydroProblem {
+        radii: s.radii(),
+        pairs: &[],
+        tensor_pairs: &s.state().tensor,
+    };
+    let rhs: Vec<Gen<Dim3>> = s
+        .state()
+        .velocity
+        .iter()
+        .map(|g| Gen {
+            v: g.v * 2.0 + Dim3::ex(),
+            w: g.w,
+        })
+        .collect();
+    let solve = |method, max_iterations| {
+        let mut solver = SparseSolver::<Dim3>::new(method, true);
+        solver.pcg.max_iterations = max_iterations;
+        solver.prepare(&problem).unwrap();
+        let mut q = vec![Gen::<Dim3>::zero(); rhs.len()];
+        let stats = solver.solve(&rhs, &mut q).unwrap();
+        (q, stats.iterations)
+    };
+    let (direct, _) = solve(SolverMethod::Cholesky, 1);
+    let (converged, iterations) = solve(SolverMethod::Sparsified, 20_000);
+    let (fallen_back, _) = solve(SolverMethod::Sparsified, 1);
+    assert!(
+        iterations > 1,
+        "the sparsified solve iterates: {iterations}"
+    );
+    let scale = direct.iter().map(|g| g.v.norm()).fold(0.0, f64::max);
+    for (q, what) in [(&converged, "converged"), (&fallen_back, "fallen back")] {
+        let worst = direct
+            .iter()
+            .zip(q)
+            .map(|(a, b)| (a.v - b.v).norm() + (a.w - b.w).norm())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-9 * scale, "{what}: {worst:e}");
+    }
+    // The fallback is the direct solve itself, bit for bit.
+    assert!(direct
+        .iter()
+        .zip(&fallen_back)
+        .all(|(a, b)| a.v == b.v && a.w == b.w));
+}
+
 /// The sparse solver prepared with a simulation's current pairs.
 fn solver_of<S: Space>(s: &Simulation<S>, rotations: bool) -> SparseSolver<S> {
     let mut solver = SparseSolver::<S>::new(SolverMethod::Cholesky, rotations);
