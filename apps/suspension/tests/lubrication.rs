@@ -631,6 +631,17 @@ fn cholesky_solve_balances_forces_to_1e_10() {
     }
 }
 
+/// An iterative solution `x` agrees with the direct one to 10⁻⁹ of its largest entry.
+fn assert_near_direct(direct: &[f64], x: &[f64], what: &str) {
+    let xmax = direct.iter().map(|v| v.abs()).fold(0.0, f64::max);
+    let err = direct
+        .iter()
+        .zip(x)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(err < 1e-9 * xmax, "{what}: {err:e}");
+}
+
 #[test]
 fn an_earlier_factor_preconditions_cg_on_a_changed_matrix() {
     for (dim, n, seed) in [(2, 30, 5), (3, 27, 6)] {
@@ -694,13 +705,7 @@ fn an_earlier_factor_preconditions_cg_on_a_changed_matrix() {
             let mut direct = b[col.clone()].to_vec();
             m2.factor().unwrap();
             m2.solve(&mut direct).unwrap();
-            let xmax = direct.iter().map(|v| v.abs()).fold(0.0, f64::max);
-            let err = direct
-                .iter()
-                .zip(&x[col])
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max);
-            assert!(err < 1e-9 * xmax, "{dim}D column {k}: {err:e}");
+            assert_near_direct(&direct, &x[col], &format!("{dim}D column {k}"));
         }
         // With the factor of the very matrix, CG is exact in one iteration.
         m.factor().unwrap();
@@ -761,13 +766,7 @@ fn the_strong_part_is_positive_definite_and_preconditions_cg_to_the_direct_answe
             let col = k * nd..(k + 1) * nd;
             let mut direct = b[col.clone()].to_vec();
             m.solve(&mut direct).unwrap();
-            let xmax = direct.iter().map(|v| v.abs()).fold(0.0, f64::max);
-            let err = direct
-                .iter()
-                .zip(&x[col])
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max);
-            assert!(err < 1e-9 * xmax, "{dim}D column {k}: {err:e}");
+            assert_near_direct(&direct, &x[col], &format!("{dim}D column {k}"));
         }
     }
 }
