@@ -173,9 +173,10 @@ pub struct Config {
     /// Pairs with reduced gap `ξ = 2h/(a_i+a_j)` below this lubricate (`normal`/`full`).
     pub xi_max: f64,
     /// Linear solver of the `normal`/`full` levels: `auto` (default: `cholesky` in 2D,
-    /// `sparsified` in 3D up to 3000 particles, `pcg` above), `cholesky` (sparse, one factorisation per step), `sparsified`
-    /// (conjugate gradients preconditioned by the factor of the strong couplings), `lagged` (a factor reused as conjugate-gradient preconditioner while it pays)
-    /// or `pcg` (block-Jacobi conjugate gradients). The drag level always uses its
+    /// `sparsified` in 3D up to 3000 particles, `pcg` above), `cholesky` (sparse, one
+    /// factorisation per step), `sparsified` (conjugate gradients preconditioned by the
+    /// factor of the strong couplings), `lagged` (a factor reused as conjugate-gradient
+    /// preconditioner while it pays) or `pcg` (block-Jacobi conjugate gradients). The drag level always uses its
     /// diagonal-preconditioned CG.
     pub solver: SolverMethod,
     /// Frame output format.

@@ -101,10 +101,10 @@ pub enum SolveError {
 }
 
 /// faer goes supernodal when the factorisation's flops per factor entry exceed 40 times this.
-/// At 0.25 (10 flops per entry) the strong part of a 3D N = 500 or 2000 system (≈ 4–7 flops
-/// per entry) is factorised column by column, 2.5× faster than in supernodes, while the
-/// 3D N = 5000 strong part, whose strong network percolates and fills in (2.5 M entries),
-/// goes supernodal.
+/// At 0.25 (10 flops per entry) the strong part of a 3D N = 500 or 2000 system (a few flops
+/// per entry) is factorised column by column (3D N = 500: 27 ms a midpoint step against 42
+/// in supernodes, whose dense kernels do not pay at that size), while a strong part that
+/// fills in (3D N = 5000 before it is thinned: 2.5 M entries) goes supernodal.
 const LITTLE_FILL_SUPERNODAL_THRESHOLD: SupernodalThreshold = SupernodalThreshold(0.25);
 
 /// Which linear solver [`SparseResistance::solve_with`] uses.
