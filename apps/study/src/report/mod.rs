@@ -51,6 +51,16 @@ pub const PAPER_EXPONENT: f64 = -1.8;
 /// The paper's τ1^J/N: 2D (φ_A = 0.79) and 3D (φ = 0.57).
 pub const PAPER_TAU1J: [(usize, f64); 2] = [(2, 0.42), (3, 0.34)];
 
+/// The paper's densest fraction in `dim` dimensions, where it measures τ1^J and draws its
+/// one-fraction figures: φ_A = 0.79 in 2D, φ = 0.57 in 3D.
+fn paper_densest_phi(dim: usize) -> f64 {
+    if dim == 2 {
+        0.79
+    } else {
+        0.57
+    }
+}
+
 /// One complete state point with its averages.
 #[derive(Clone, Debug)]
 pub struct PointData {
@@ -435,7 +445,7 @@ fn pick_drawn_group(points: &[PointData]) -> Option<Group<'_>> {
     } else {
         3
     };
-    let paper_phi = if dim == 2 { 0.79 } else { 0.57 };
+    let paper_phi = paper_densest_phi(dim);
     groups
         .into_iter()
         .filter(|(k, _)| k.0 == dim)

@@ -324,7 +324,7 @@ pub(super) fn lowest_fraction_test(points: &[FitPoint], phis: &[f64]) -> Option<
 pub(super) fn jamming_reading(groups: &[Group<'_>]) -> Option<String> {
     let mut measured = Vec::new();
     for dim in [2usize, 3] {
-        let phi = if dim == 2 { 0.79 } else { 0.57 };
+        let phi = paper_densest_phi(dim);
         let at_jamming = groups
             .iter()
             .filter(|(k, _)| k.0 == dim && (k.1 .0 - phi).abs() < 1e-9)
@@ -448,7 +448,7 @@ mod tests {
     fn the_jamming_values_pick_the_nearer_reading_of_the_paper() {
         let v = |dim, open: f64| JammingValue {
             dim,
-            phi: if dim == 2 { 0.79 } else { 0.57 },
+            phi: paper_densest_phi(dim),
             open: stat(open, 0.01),
             periodic: stat(2.0 * open, 0.01),
         };
