@@ -20,7 +20,7 @@
 use crate::error::SimError;
 use crate::hydro::{HydroProblem, ResistanceSolver, SolveStats, TensorPair};
 use crate::space::{Gen, Space};
-use crate::sparse_solve::{FactorStats, PcgOptions, SparseResistance};
+use crate::sparse_solve::{FactorStats, PcgOptions, SolveInfo, SparseResistance};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -357,10 +357,7 @@ impl<S: Space> SparseSolver<S> {
                             self.lag.refresh = true;
                         }
                         self.flat = x;
-                        Ok(SolveStats {
-                            iterations: info.iterations,
-                            residual: info.residual,
-                        })
+                        Ok(info.into())
                     }
                     Err(_) => {
                         // The old factor no longer serves (or CG broke down).
@@ -385,10 +382,7 @@ impl<S: Space> SparseSolver<S> {
                 match m.pcg_preconditioned_by(strong, &self.flat, &mut x, nrhs, &opts) {
                     Ok(info) => {
                         self.flat = x;
-                        Ok(SolveStats {
-                            iterations: info.iterations,
-                            residual: info.residual,
-                        })
+                        Ok(info.into())
                     }
                     Err(_) => {
                         // The weak couplings matter too much here (or CG broke down).
@@ -413,6 +407,15 @@ impl<S: Space> SparseSolver<S> {
                 self.flat = x;
                 Ok(stats)
             }
+        }
+    }
+}
+
+impl From<SolveInfo> for SolveStats {
+    fn from(info: SolveInfo) -> Self {
+        SolveStats {
+            iterations: info.iterations,
+            residual: info.residual,
         }
     }
 }
