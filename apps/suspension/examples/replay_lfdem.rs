@@ -40,7 +40,7 @@ fn main() {
         .collect();
     let end = lf.last().unwrap().0;
     let kn = kn_per_stress * stress / (6.0 * PI);
-    let config = Config {
+    let mut config = Config {
         dim: first.dim,
         particles: first.radii.len(),
         stress: Some(stress),
@@ -48,12 +48,10 @@ fn main() {
         relaxation_time: 0.1 / kn,
         ..Config::default()
     };
-    let config = Config {
-        integrator: args.get(4).map_or(config.integrator, |a| {
-            clap::ValueEnum::from_str(a, true).expect("INTEGRATOR: euler|heun|midpoint")
-        }),
-        ..config
-    };
+    if let Some(a) = args.get(4) {
+        config.integrator =
+            clap::ValueEnum::from_str(a, true).expect("INTEGRATOR: euler|heun|midpoint");
+    }
     println!(
         "{}: {}D N = {}, σ̃ = {stress}, k_n = {kn:.3}, t_r = {:.3e}, strain 0 → {end}",
         run.name,
