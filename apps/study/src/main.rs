@@ -650,7 +650,7 @@ fn run_preset(
             &s.states,
             jobs,
         ) {
-            eprintln!("{e:#}");
+            eprintln!("{}", suspension::error::one_line(e.as_ref()));
             failures.push(format!("{}: {e}", s.name));
         }
     }

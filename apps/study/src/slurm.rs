@@ -26,6 +26,7 @@ use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
+use suspension::error::one_line;
 
 /// Marker of a point submitted to Slurm and not yet started.
 pub const QUEUED: &str = "slurm.queued";
@@ -655,7 +656,7 @@ pub fn sweep_on_slurm(
             let p = &sweep.manifest.points[k];
             crate::simulator::suspension_config(p, &sweep.manifest.settings)
                 .err()
-                .map(|e| format!("point {k} ({}): {e:#}", p.dir_name()))
+                .map(|e| format!("point {k} ({}): {}", p.dir_name(), one_line(e.as_ref())))
         })
         .collect();
     if !bad.is_empty() {

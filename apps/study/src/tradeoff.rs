@@ -17,6 +17,7 @@ use crate::stats::Stat;
 use anyhow::Context;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use suspension::error::one_line;
 
 /// One setting to measure.
 #[derive(Clone, Debug, PartialEq)]
@@ -208,7 +209,7 @@ pub fn run_tradeoff(
     for &stress in &scene.stresses {
         for v in variants {
             let dir = stress_dir(out, stress).join(&v.name);
-            let outcome = run_variant(scene, stress, v, &dir).map_err(|e| format!("{e:#}"));
+            let outcome = run_variant(scene, stress, v, &dir).map_err(|e| one_line(e.as_ref()));
             log(&match &outcome {
                 Ok(m) => format!(
                     "σ̃ = {stress} {}: {:.1} s/strain, η_r = {:.3}, τ1/N = {}",

@@ -106,6 +106,11 @@ fn an_archive_reports_like_its_campaign_and_continues_it() {
         !missing.contains("Figure 4") && !missing.contains("Figure 7"),
         "{missing}"
     );
+    // Each reason says its cause once (a message that quotes its cause is not repeated).
+    assert!(missing.contains("(os error"), "{missing}");
+    for line in &from_copy.missing {
+        assert!(line.matches("(os error").count() <= 1, "{line}");
+    }
 
     // Continuing from the archive redoes no archived point; the unrun one stays to do.
     let cont = Sweep::open(&copy.join("sweep-2d")).unwrap();

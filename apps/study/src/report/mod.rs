@@ -20,6 +20,7 @@ use plotters::prelude::*;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use suspension::error::one_line;
 use suspension::frame::{Frame, InteractionKind};
 
 /// The paper's thresholds of its filtration figure (2D φ_A = 0.76, σ̃ = 10), on its scale.
@@ -362,7 +363,9 @@ pub fn make_report(dir: &Path) -> Result<ReportSummary, ReportError> {
     } else {
         let mut add = |r: anyhow::Result<Vec<FigureEntry>>, what: &str| match r {
             Ok(v) => rep.figures.extend(v),
-            Err(e) => rep.missing.push(format!("{what}: {e:#}")),
+            Err(e) => rep
+                .missing
+                .push(format!("{what}: {}", one_line(e.as_ref()))),
         };
         add(fig1_flow_curves(&points, &out), "Figure 1 (flow curves)");
         add(
