@@ -168,41 +168,6 @@ pub struct SparseSolver<S: Space> {
     _space: std::marker::PhantomData<S>,
 }
 
-/// The `(s, t)` entry (3D dofs `0..6` = `U, Ω`) of the 6×6 block coupling the force/torque
-/// on α to the motion of β, read from the scalar coefficients without forming matrices.
-fn block_entry(
-    p: &crate::lubrication::PairResistance,
-    a: usize,
-    b: usize,
-    s: usize,
-    t: usize,
-) -> f64 {
-    let n = p.n;
-    let k = 2 * a + b;
-    let nn = |r: usize, c: usize| n[r] * n[c];
-    let delta = |r: usize, c: usize| if r == c { 1.0 } else { 0.0 };
-    // (ε·n) as a matrix: v ↦ −n × v.
-    let eps = |r: usize, c: usize| -> f64 {
-        match (r, c) {
-            (0, 1) => n.z,
-            (0, 2) => -n.y,
-            (1, 0) => -n.z,
-            (1, 2) => n.x,
-            (2, 0) => n.y,
-            (2, 1) => -n.x,
-            _ => 0.0,
-        }
-    };
-    match (s < 3, t < 3) {
-        (true, true) => p.xa[k] * nn(s, t) + p.ya[k] * (delta(s, t) - nn(s, t)),
-        // Force on α from the rotation of β: B_βαᵀ.
-        (true, false) => p.yb[2 * b + a] * eps(t - 3, s),
-        // Torque on α from the translation of β: B_αβ.
-        (false, true) => p.yb[k] * eps(s - 3, t),
-        (false, false) => p.yc[k] * (delta(s - 3, t - 3) - nn(s - 3, t - 3)),
-    }
-}
-
 impl<S: Space> SparseSolver<S> {
     /// A solver with the given method; `rotations` says whether the particles' rotations
     /// are unknowns of the solve.
@@ -481,11 +446,15 @@ impl<S: Space> ResistanceSolver<S> for SparseSolver<S> {
                     p.i, p.j
                 )));
             }
-            for r in 0..w {
-                let (a, s) = (r / d, sel[r % d]);
-                for c in 0..w {
-                    let (b, t) = (c / d, sel[c % d]);
-                    self.block[r * w + c] = block_entry(&p.resistance, a, b, s, t);
+            // The pair's 6×6 blocks (3D dofs `U, Ω`), restricted to the solved dofs.
+            for a in 0..2 {
+                for b in 0..2 {
+                    let full = p.resistance.block(a, b);
+                    for (ri, &s) in sel.iter().enumerate() {
+                        for (ci, &t) in sel.iter().enumerate() {
+                            self.block[(a * d + ri) * w + b * d + ci] = full[(s, t)];
+                        }
+                    }
                 }
             }
             m.add_pair_block(p.i, p.j, &self.block).map_err(err)?;
