@@ -103,6 +103,10 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "study-full")]
         out: PathBuf,
+        /// Only these sweeps, in this order, comma-separated (default: all, in the order
+        /// sweep-3d, size-3d, sweep-2d, size-2d).
+        #[arg(long, value_delimiter = ',')]
+        sweeps: Vec<String>,
         /// Parallel runs (at least 1).
         #[arg(long, default_value_t = 2, value_parser = suspension::pool::parse_jobs)]
         jobs: usize,
@@ -400,12 +404,19 @@ fn run(cli: Cli) -> Result<()> {
         }
         Command::Full {
             out,
-            engine: study::slurm::Engine::Slurm,
+            sweeps,
+            jobs,
+            engine,
             slurm,
-            ..
-        } => run_preset_on_slurm(&out, study::presets::full(), &slurm, "study full")?,
-        Command::Full { out, jobs, .. } => {
-            run_preset(&out, study::presets::full(), jobs, "study full")?
+        } => {
+            let chosen = study::presets::select(study::presets::full(), &sweeps)
+                .map_err(|e| anyhow::anyhow!("--sweeps: {e}"))?;
+            match engine {
+                study::slurm::Engine::Slurm => {
+                    run_preset_on_slurm(&out, chosen, &slurm, "study full")?
+                }
+                study::slurm::Engine::Local => run_preset(&out, chosen, jobs, "study full")?,
+            }
         }
         Command::Tradeoff(a) => tradeoff(&a)?,
     }

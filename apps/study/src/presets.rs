@@ -59,8 +59,9 @@ pub const PAPER_STRESSES_2D: [f64; 8] = [0.28, 1.4, 2.8, 5.6, 14.0, 28.0, 140.0,
 /// paper stress, 10 strain units (the paper ran 20) with frames every 0.01; then the size
 /// study at σ̃ ∈ {1, 10, 100}: 3D φ = 0.56 at N = 1000 and 2000, 2D φ_A = 0.78 at N = 500,
 /// 1000 and 4000 (the report joins them with the main sweeps' points at the same state).
-/// 3D runs first: its points are the cheaper ones, so a campaign that runs for a few hours
-/// has whole 3D flow curves before the first 2D one. The paper's 2D stresses and forces carry
+/// 3D runs first, its size study included: its points are the cheaper ones, so a campaign
+/// that runs for a few hours has the whole 3D answer (flow curves, scaling law, boundary
+/// study) before the first 2D point. The paper's 2D stresses and forces carry
 /// the reference simulator's older monolayer depth (apps/study/docs/force-scale: the only
 /// convention that reproduces its 2D force thresholds), so its 2D state σ̃ is this
 /// simulator's 2.8 σ̃: the 2D sweeps run at [`PAPER_STRESSES_2D`] and scale their forces by
@@ -89,14 +90,14 @@ pub fn full() -> Vec<PresetSweep> {
             states: grid(&[3], &[0.50, 0.54, 0.56, 0.57], &PAPER_STRESSES, &[500]),
         },
         PresetSweep {
-            name: "sweep-2d",
-            settings: settings_2d.clone(),
-            states: grid(&[2], &[0.72, 0.76, 0.78, 0.79], &PAPER_STRESSES_2D, &[2000]),
-        },
-        PresetSweep {
             name: "size-3d",
             settings: settings.clone(),
             states: grid(&[3], &[0.56], &SIZE_STRESSES, &[1000, 2000]),
+        },
+        PresetSweep {
+            name: "sweep-2d",
+            settings: settings_2d.clone(),
+            states: grid(&[2], &[0.72, 0.76, 0.78, 0.79], &PAPER_STRESSES_2D, &[2000]),
         },
         PresetSweep {
             name: "size-2d",
@@ -104,6 +105,31 @@ pub fn full() -> Vec<PresetSweep> {
             states: grid(&[2], &[0.78], &SIZE_STRESSES_2D, &[500, 1000, 4000]),
         },
     ]
+}
+
+/// The sweeps of `sweeps` named in `names`, in that order (all of them, in theirs, when
+/// `names` is empty); an unknown or repeated name is refused with the names there are.
+pub fn select(sweeps: Vec<PresetSweep>, names: &[String]) -> Result<Vec<PresetSweep>, String> {
+    if names.is_empty() {
+        return Ok(sweeps);
+    }
+    let known: Vec<&str> = sweeps.iter().map(|s| s.name).collect();
+    let mut chosen = Vec::with_capacity(names.len());
+    for (k, name) in names.iter().enumerate() {
+        if names[..k].contains(name) {
+            return Err(format!("sweep `{name}` is named twice"));
+        }
+        match sweeps.iter().find(|s| s.name == name) {
+            Some(s) => chosen.push(s.clone()),
+            None => {
+                return Err(format!(
+                    "no sweep `{name}` in this preset (it has {})",
+                    known.join(", ")
+                ))
+            }
+        }
+    }
+    Ok(chosen)
 }
 
 /// The campaign's integrator: second order, whose error at a given step is far below the
@@ -130,6 +156,27 @@ pub const SIZE_STRESSES_2D: [f64; 3] = [2.8, 28.0, 280.0];
 mod tests {
     use super::*;
     use crate::convert::{ForceScale, MONOLAYER_DEPTH};
+
+    #[test]
+    fn a_selection_keeps_the_order_asked_and_refuses_unknown_or_repeated_names() {
+        let names = |v: Vec<PresetSweep>| v.iter().map(|s| s.name).collect::<Vec<_>>();
+        assert_eq!(
+            names(select(full(), &[]).unwrap()),
+            ["sweep-3d", "size-3d", "sweep-2d", "size-2d"]
+        );
+        let asked = ["size-2d".to_string(), "sweep-3d".to_string()];
+        assert_eq!(
+            names(select(full(), &asked).unwrap()),
+            ["size-2d", "sweep-3d"]
+        );
+        let e = select(full(), &["sweep-4d".to_string()]).unwrap_err();
+        assert!(
+            e.contains("sweep-4d") && e.contains("sweep-3d, size-3d"),
+            "{e}"
+        );
+        let twice = ["size-3d".to_string(), "size-3d".to_string()];
+        assert!(select(full(), &twice).unwrap_err().contains("twice"));
+    }
 
     #[test]
     fn the_2d_stresses_are_the_papers_times_the_monolayer_depth() {

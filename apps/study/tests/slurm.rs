@@ -544,6 +544,41 @@ fn the_full_campaign_dry_run_writes_one_array_per_sweep() {
 }
 
 #[test]
+fn full_runs_only_the_named_sweeps_and_refuses_an_unknown_one_before_writing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("full");
+    let outs = out.to_str().unwrap();
+    let dry = |sweeps: &str| {
+        run(study(&[
+            "full",
+            "--engine",
+            "slurm",
+            "--dry-run",
+            "--out",
+            outs,
+            "--sweeps",
+            sweeps,
+        ]))
+    };
+    let r = dry("size-3d,sweep-3d2");
+    assert!(!r.ok, "an unknown sweep is refused");
+    assert!(
+        r.stderr.contains("sweep-3d2") && r.stderr.contains("size-2d"),
+        "names the bad one and the ones there are: {}",
+        r.stderr
+    );
+    assert!(!out.exists(), "nothing is written before the refusal");
+    let r = dry("size-3d");
+    assert!(r.ok, "{}", r.stderr);
+    let made: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n != "report")
+        .collect();
+    assert_eq!(made, vec!["size-3d".to_string()]);
+}
+
+#[test]
 fn a_cancelled_task_leaves_failed_with_its_log_and_is_resumed() {
     let name = "a_cancelled_task_leaves_failed_with_its_log_and_is_resumed";
     if need(name, "a Slurm cluster", cluster()).is_err() {
