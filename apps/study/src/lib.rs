@@ -5,6 +5,7 @@ pub mod analysis;
 pub mod archive;
 pub mod convert;
 pub mod fabric;
+pub mod lock;
 pub mod network;
 pub mod paired;
 pub mod plot;

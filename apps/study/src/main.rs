@@ -452,8 +452,13 @@ fn run_sweep(
         jobs
     );
     let rep = sweep.run_all(&study::simulator::default_simulator(), jobs)?;
+    let busy = if rep.busy.is_empty() {
+        String::new()
+    } else {
+        format!(", {} left to another process", rep.busy.len())
+    };
     eprintln!(
-        "sweep {}: {} points ({} already done, {} run now) in {:.0} s; summary.csv written",
+        "sweep {}: {} points ({} already done, {} run now{busy}) in {:.0} s; summary.csv written",
         dir.display(),
         rep.total,
         rep.already_done,
@@ -509,9 +514,11 @@ fn sweep_status(dir: &Path) -> Result<std::collections::BTreeMap<&'static str, u
     let live = study::slurm::live_tasks_of(&sweep);
     let mut counts = std::collections::BTreeMap::new();
     for p in &sweep.manifest.points {
+        let holder = study::lock::live_holder(&sweep.point_dir(p));
         let text = study::slurm::status_text(&sweep, p, live.as_deref());
         let kind = match (study::slurm::task_state(&sweep, p), sweep.status(p)) {
             _ if text.as_ref().is_some_and(|t| t.starts_with("stale")) => "stale",
+            (None, s) if holder.is_some() && !s.is_complete() => "running",
             (Some(study::slurm::TaskState::Queued { .. }), _) => "pending",
             (Some(study::slurm::TaskState::Running { .. }), _) => "running",
             (None, PointStatus::Done) => "done",
@@ -522,9 +529,13 @@ fn sweep_status(dir: &Path) -> Result<std::collections::BTreeMap<&'static str, u
         };
         *counts.entry(kind).or_insert(0) += 1;
         // Queued or running as a Slurm task (from the point's markers), else the folder's state.
-        let text = match text {
-            Some(t) => t,
-            None => match sweep.status(p) {
+        let text = match (text, holder) {
+            (Some(t), _) => t,
+            (None, Some(h)) if !sweep.status(p).is_complete() => format!(
+                "running ({h}, strain {:.2})",
+                sweep.run_folder(p).latest_strain()
+            ),
+            (None, _) => match sweep.status(p) {
                 PointStatus::Failed(m) => format!(
                     "failed: {} (log: {})",
                     m.lines().next().unwrap_or(""),

@@ -189,6 +189,16 @@ pub enum SweepError {
         /// Message.
         message: String,
     },
+    /// Another process runs the point (its lock is live): left to it.
+    #[error("point {index} ({name}) is being run by another process ({holder}); left to it")]
+    Busy {
+        /// Point.
+        index: usize,
+        /// Its folder name.
+        name: String,
+        /// The holder, as its lock names it.
+        holder: String,
+    },
     /// Some points failed (the others completed).
     #[error("{failed} of {total} points failed:\n{messages}")]
     Failures {
@@ -400,6 +410,22 @@ impl Sweep {
             return Ok(PointOutcome::AlreadyDone);
         }
         std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+        // Held to the end of this call: one process per point.
+        let _lock = match crate::lock::PointLock::acquire(&dir) {
+            Ok(lock) => lock,
+            Err(crate::lock::LockError::Held(holder)) => {
+                return Err(SweepError::Busy {
+                    index: k,
+                    name: point.dir_name(),
+                    holder,
+                })
+            }
+            Err(crate::lock::LockError::Io(e)) => return Err(io(&dir.join(crate::lock::LOCK))(e)),
+        };
+        if dir.join(DONE).is_file() {
+            // Finished by the lock's previous holder while this process waited for it.
+            return Ok(PointOutcome::AlreadyDone);
+        }
         let pj = dir.join("point.json");
         crate::network::write_atomic(
             &pj,
@@ -503,6 +529,7 @@ impl Sweep {
             .collect();
         let strain = self.manifest.settings.strain;
         let mut failures = Vec::<String>::new();
+        let mut busy = Vec::<usize>::new();
         let mut outcomes = Vec::<(usize, PointOutcome)>::new();
         suspension::pool::run_pool(
             jobs,
@@ -527,6 +554,10 @@ impl Sweep {
             |k, r| {
                 match r {
                     Ok(o) => outcomes.push((k, *o)),
+                    Err(e @ SweepError::Busy { .. }) => {
+                        overall.println(e.to_string());
+                        busy.push(k);
+                    }
                     Err(e) => {
                         overall.println(format!("failed: {e}"));
                         failures.push(e.to_string());
@@ -550,6 +581,7 @@ impl Sweep {
             total,
             already_done: already,
             outcomes,
+            busy,
         })
     }
 
@@ -674,4 +706,6 @@ pub struct SweepReport {
     pub already_done: usize,
     /// Per point run now.
     pub outcomes: Vec<(usize, PointOutcome)>,
+    /// Points left to another process that holds their lock.
+    pub busy: Vec<usize>,
 }

@@ -258,3 +258,43 @@ fn the_command_line_refuses_zero_jobs_an_unknown_fidelity_and_prints_errors_on_o
         "{err}"
     );
 }
+
+#[test]
+fn a_point_another_live_process_runs_is_left_to_it_and_run_once_its_lock_is_gone() {
+    let dir = tempfile::tempdir().unwrap();
+    let states = grid(&[2], &[0.78], &[1.0, 10.0], &[16]);
+    let sweep = Sweep::create_or_extend(dir.path(), "test", settings(), &states).unwrap();
+    let held = &sweep.manifest.points[0];
+    let point_dir = sweep.point_dir(held);
+    std::fs::create_dir_all(&point_dir).unwrap();
+    // A lock as a live holder leaves it: this test's own process, just now.
+    let lock = study::lock::PointLock::acquire(&point_dir).unwrap();
+    let sim = SyntheticSimulator::default();
+    let report = sweep.run_all(&sim, 2).unwrap();
+    assert_eq!(report.busy, vec![0]);
+    assert_eq!(report.outcomes, vec![(1, PointOutcome::Ran)]);
+    assert_eq!(
+        sweep.status(held),
+        PointStatus::Pending,
+        "nothing written into it"
+    );
+    match sweep.run_point(0, &sim, &|_| {}) {
+        Err(SweepError::Busy {
+            index: 0, holder, ..
+        }) => {
+            assert!(
+                holder.contains(&format!("pid {}", std::process::id())),
+                "{holder}"
+            )
+        }
+        other => panic!("expected the point to be left to its holder, got {other:?}"),
+    }
+    drop(lock);
+    let report = sweep.run_all(&sim, 2).unwrap();
+    assert!(report.busy.is_empty());
+    assert_eq!(report.outcomes, vec![(0, PointOutcome::Ran)]);
+    assert!(
+        !point_dir.join(study::lock::LOCK).exists(),
+        "a run removes its lock when it ends"
+    );
+}
