@@ -54,7 +54,7 @@ impl PointLock {
                         "pid {} on {} since {}",
                         std::process::id(),
                         host(),
-                        unix_seconds(SystemTime::now())
+                        utc_minute(SystemTime::now())
                     )
                     .map_err(LockError::Io)?;
                     return Ok(PointLock::hold(path));
@@ -147,9 +147,27 @@ fn host() -> String {
         .unwrap_or_else(|| "this-host".to_string())
 }
 
-fn unix_seconds(t: SystemTime) -> u64 {
-    t.duration_since(SystemTime::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs())
+/// `t` as `YYYY-MM-DD HH:MM UTC` (the proleptic Gregorian calendar from the day count).
+fn utc_minute(t: SystemTime) -> String {
+    let secs = t
+        .duration_since(SystemTime::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let (days, rest) = ((secs / 86_400) as i64, secs % 86_400);
+    // Days since 0000-03-01, in 400-year eras of 146 097 days.
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}-{month:02}-{day:02} {:02}:{:02} UTC",
+        rest / 3600,
+        rest % 3600 / 60
+    )
 }
 
 #[cfg(test)]
@@ -193,6 +211,15 @@ mod tests {
         assert!(!is_stale(elsewhere, fresh, now), "refreshed a moment ago");
         assert!(is_stale(elsewhere, old, now));
         assert!(is_stale("garbage", old, now) && !is_stale("garbage", fresh, now));
+    }
+
+    #[test]
+    fn times_read_as_utc_dates() {
+        let at = |s: u64| utc_minute(SystemTime::UNIX_EPOCH + Duration::from_secs(s));
+        assert_eq!(at(0), "1970-01-01 00:00 UTC");
+        // 2000-02-29 (a leap day of a century leap year) 23:59.
+        assert_eq!(at(951_868_740), "2000-02-29 23:59 UTC");
+        assert_eq!(at(1_797_946_560), "2026-12-22 13:36 UTC");
     }
 
     #[test]
