@@ -185,15 +185,198 @@ struct CholeskyCache {
     mem: MemBuffer,
     /// Whether `l_values` factorises the current matrix values.
     valid: bool,
+    /// A column-by-column factor regrouped into d×d blocks, for faster preconditioning.
+    blocked: Option<BlockFactor>,
 }
 
 impl CholeskyCache {
     /// `z ← L⁻ᵀ L⁻¹ z` for `nrhs ≤ 2` columns of length `nd`.
     fn precondition(&mut self, z: &mut [f64], nd: usize, nrhs: usize) {
+        if let Some(b) = &mut self.blocked {
+            for col in z.chunks_exact_mut(nd).take(nrhs) {
+                b.solve(col);
+            }
+            return;
+        }
         let llt = LltRef::new(&self.symbolic, &self.l_values);
         let m = MatMut::from_column_major_slice_mut(z, nd, nrhs);
         llt.solve_in_place_with_conj(Conj::No, m, Par::Seq, MemStack::new(&mut self.mem));
     }
+}
+
+/// A Cholesky factor `P R Pᵀ = L Lᵀ` whose permutation keeps each particle's `d` dofs together,
+/// stored as d×d blocks: a lower-triangular block per particle and the dense blocks below it.
+/// Its triangular solves run block by block with the block size a constant, where the
+/// column-by-column solve spends its time on one index per entry; it serves the strong part of
+/// [`SparseResistance::strong_part_into`], whose factor is applied at every CG iteration.
+struct BlockFactor {
+    d: usize,
+    /// New dof `k` holds old dof `fwd[k]`.
+    fwd: Vec<usize>,
+    /// Per particle (new order), the inverse of its d×d lower-triangular diagonal block,
+    /// row-major: the solves multiply by it (independent rows) instead of substituting (a
+    /// chain of dependent divisions).
+    diag: Vec<f64>,
+    /// Per particle `J`, its blocks below the diagonal: `start[J]..start[J + 1]`.
+    start: Vec<usize>,
+    /// Each block's particle row `I > J`.
+    rows: Vec<u32>,
+    /// Each block, row-major: entry `(r, c)` is `L[I d + r, J d + c]`.
+    blocks: Vec<f64>,
+    /// The permuted right-hand side.
+    y: Vec<f64>,
+}
+
+impl BlockFactor {
+    /// From a column-by-column lower factor (CSC, rows sorted) of the permuted matrix;
+    /// `None` where the permutation splits a particle's dofs or an entry lies above the
+    /// diagonal (not a factor this can regroup).
+    fn from_columns(
+        d: usize,
+        col_ptr: &[usize],
+        row_idx: &[usize],
+        values: &[f64],
+        fwd: &[usize],
+    ) -> Option<BlockFactor> {
+        let nd = fwd.len();
+        if nd % d != 0 || col_ptr.len() != nd + 1 {
+            return None;
+        }
+        let n = nd / d;
+        if (0..nd).any(|k| fwd[k] / d != fwd[k - k % d] / d) {
+            return None;
+        }
+        let dd = d * d;
+        let mut f = BlockFactor {
+            d,
+            fwd: fwd.to_vec(),
+            diag: vec![0.0; n * dd],
+            start: Vec::with_capacity(n + 1),
+            rows: Vec::new(),
+            blocks: Vec::new(),
+            y: vec![0.0; nd],
+        };
+        let mut slot = vec![usize::MAX; n];
+        f.start.push(0);
+        for j in 0..n {
+            let first = f.rows.len();
+            for c in 0..d {
+                let col = j * d + c;
+                for p in col_ptr[col]..col_ptr[col + 1] {
+                    let (row, v) = (row_idx[p], values[p]);
+                    let (i, r) = (row / d, row % d);
+                    if i < j || (i == j && r < c) {
+                        return None;
+                    }
+                    if i == j {
+                        f.diag[j * dd + r * d + c] = v;
+                        continue;
+                    }
+                    if slot[i] == usize::MAX {
+                        slot[i] = f.rows.len();
+                        f.rows.push(i as u32);
+                        f.blocks.resize(f.blocks.len() + dd, 0.0);
+                    }
+                    f.blocks[slot[i] * dd + r * d + c] = v;
+                }
+            }
+            for &i in &f.rows[first..] {
+                slot[i as usize] = usize::MAX;
+            }
+            invert_lower(&mut f.diag[j * dd..(j + 1) * dd], d)?;
+            f.start.push(f.rows.len());
+        }
+        Some(f)
+    }
+
+    /// `z ← Pᵀ L⁻ᵀ L⁻¹ P z` for one column.
+    fn solve(&mut self, z: &mut [f64]) {
+        match self.d {
+            2 => self.solve_blocks::<2>(z),
+            3 => self.solve_blocks::<3>(z),
+            6 => self.solve_blocks::<6>(z),
+            d => unreachable!("block size {d}"),
+        }
+    }
+
+    fn solve_blocks<const D: usize>(&mut self, z: &mut [f64]) {
+        let dd = D * D;
+        let n = self.start.len() - 1;
+        let y = &mut self.y;
+        for (yk, &old) in y.iter_mut().zip(&self.fwd) {
+            *yk = z[old];
+        }
+        // L y' = y, particle by particle.
+        for j in 0..n {
+            let inv = &self.diag[j * dd..(j + 1) * dd];
+            let t: [f64; D] = y[j * D..(j + 1) * D].try_into().expect("D entries");
+            let mut yj = [0.0; D];
+            for r in 0..D {
+                for c in 0..=r {
+                    yj[r] += inv[r * D + c] * t[c];
+                }
+            }
+            y[j * D..(j + 1) * D].copy_from_slice(&yj);
+            for s in self.start[j]..self.start[j + 1] {
+                let i = self.rows[s] as usize * D;
+                let b = &self.blocks[s * dd..(s + 1) * dd];
+                for r in 0..D {
+                    let mut t = 0.0;
+                    for c in 0..D {
+                        t += b[r * D + c] * yj[c];
+                    }
+                    y[i + r] -= t;
+                }
+            }
+        }
+        // Lᵀ y'' = y', in reverse.
+        for j in (0..n).rev() {
+            let mut yj: [f64; D] = y[j * D..(j + 1) * D].try_into().expect("D entries");
+            for s in self.start[j]..self.start[j + 1] {
+                let i = self.rows[s] as usize * D;
+                let b = &self.blocks[s * dd..(s + 1) * dd];
+                for r in 0..D {
+                    let yi = y[i + r];
+                    for c in 0..D {
+                        yj[c] -= b[r * D + c] * yi;
+                    }
+                }
+            }
+            let inv = &self.diag[j * dd..(j + 1) * dd];
+            let mut out = [0.0; D];
+            for r in 0..D {
+                for c in 0..=r {
+                    out[c] += inv[r * D + c] * yj[r];
+                }
+            }
+            y[j * D..(j + 1) * D].copy_from_slice(&out);
+        }
+        for (yk, &old) in y.iter().zip(&self.fwd) {
+            z[old] = *yk;
+        }
+    }
+}
+
+/// Inverts in place the lower-triangular `d×d` row-major block `l` (its upper triangle is
+/// zero on entry and stays so); `None` for a zero or non-finite pivot.
+fn invert_lower(l: &mut [f64], d: usize) -> Option<()> {
+    let mut inv = vec![0.0; d * d];
+    for c in 0..d {
+        // Column c of the inverse: L x = e_c, by substitution from row c down.
+        for r in c..d {
+            let mut t = if r == c { 1.0 } else { 0.0 };
+            for k in c..r {
+                t -= l[r * d + k] * inv[k * d + c];
+            }
+            let pivot = l[r * d + r];
+            if pivot == 0.0 || !pivot.is_finite() {
+                return None;
+            }
+            inv[r * d + c] = t / pivot;
+        }
+    }
+    l.copy_from_slice(&inv);
+    Some(())
 }
 
 /// Preconditioned conjugate gradients for `nrhs` right-hand sides (columns of length `nd` in
@@ -787,6 +970,7 @@ impl SparseResistance {
             l_values,
             mem,
             valid: false,
+            blocked: None,
         })
     }
 
@@ -903,6 +1087,20 @@ impl SparseResistance {
                 dof,
                 particle: dof / d,
             });
+        }
+        cache.blocked = None;
+        if self.little_fill {
+            if let (SymbolicCholeskyRaw::Simplicial(l), Some(perm)) =
+                (cache.symbolic.raw(), cache.symbolic.perm())
+            {
+                cache.blocked = BlockFactor::from_columns(
+                    d,
+                    l.col_ptr(),
+                    l.row_idx(),
+                    &cache.l_values,
+                    perm.arrays().0,
+                );
+            }
         }
         cache.valid = true;
         self.dirty = false;
@@ -1122,5 +1320,87 @@ impl SparseResistance {
             }
         };
         block_cg(self.dofs(), 1, b, x, opts, |v, y| self.apply(v, y), jacobi)
+    }
+}
+
+#[cfg(test)]
+mod block_factor_tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// A random sparse SPD matrix of `n` particles with `d` dofs: unit diagonals plus PSD pair
+    /// blocks `[[A, −A], [−A, A]]`, `A = B Bᵀ`, on random pairs near each other in index (a
+    /// band, which fills in little, as the strong part does).
+    fn random_spd(n: usize, d: usize, pairs: usize, rng: &mut ChaCha8Rng) -> SparseResistance {
+        let mut m = SparseResistance::new(n, d).unwrap();
+        for i in 0..n {
+            m.add_diagonal_entries(i, &vec![1.0; d]).unwrap();
+        }
+        let w = 2 * d;
+        for _ in 0..pairs {
+            let i = rng.gen_range(0..n);
+            let j = (i + rng.gen_range(1..4)) % n;
+            let b: Vec<f64> = (0..d * d).map(|_| rng.gen::<f64>() - 0.5).collect();
+            let mut block = vec![0.0; w * w];
+            for r in 0..d {
+                for c in 0..d {
+                    let a: f64 = (0..d).map(|k| b[r * d + k] * b[c * d + k]).sum::<f64>() * 5.0;
+                    block[r * w + c] = a;
+                    block[(d + r) * w + d + c] = a;
+                    block[r * w + d + c] = -a;
+                    block[(d + r) * w + c] = -a;
+                }
+            }
+            m.add_pair_block(i, j, &block).unwrap();
+        }
+        m
+    }
+
+    #[test]
+    fn the_blocked_factor_solves_as_the_column_factor_does() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        for (d, n, pairs) in [(2, 40, 70), (3, 60, 100), (6, 50, 90), (6, 5, 12)] {
+            let full = random_spd(n, d, pairs, &mut rng);
+            let mut strong = SparseResistance::new(n, d).unwrap();
+            full.strong_part_into(0.0, &mut strong);
+            strong.factor().unwrap();
+            let nd = n * d;
+            let b: Vec<f64> = (0..2 * nd).map(|_| rng.gen::<f64>() - 0.5).collect();
+            let cache = strong.cache.as_mut().unwrap();
+            assert!(
+                cache.blocked.is_some(),
+                "d = {d}: a little-fill factor is regrouped"
+            );
+            let mut blocked = b.clone();
+            cache.precondition(&mut blocked, nd, 2);
+            let regrouped = cache.blocked.take();
+            let mut by_columns = b.clone();
+            cache.precondition(&mut by_columns, nd, 2);
+            cache.blocked = regrouped;
+            let scale = by_columns.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for (k, (x, y)) in blocked.iter().zip(&by_columns).enumerate() {
+                assert!(
+                    (x - y).abs() <= 1e-12 * scale,
+                    "d = {d}, entry {k}: {x} against {y}"
+                );
+            }
+            // And it is the inverse: R_strong z = b.
+            let mut back = vec![0.0; nd];
+            strong.apply(&blocked[..nd], &mut back).unwrap();
+            for (x, y) in back.iter().zip(&b[..nd]) {
+                assert!((x - y).abs() <= 1e-9, "d = {d}: {x} against {y}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_factor_whose_permutation_splits_a_particle_is_not_regrouped() {
+        // d = 2, two particles: new dof order 0, 2, 1, 3 mixes them.
+        let col_ptr = [0, 1, 2, 3, 4];
+        let row_idx = [0, 1, 2, 3];
+        let values = [1.0; 4];
+        assert!(BlockFactor::from_columns(2, &col_ptr, &row_idx, &values, &[0, 2, 1, 3]).is_none());
+        assert!(BlockFactor::from_columns(2, &col_ptr, &row_idx, &values, &[2, 3, 0, 1]).is_some());
     }
 }
