@@ -209,6 +209,27 @@ pub fn critical_fit_with_errors(
     resamples: usize,
     seed: u64,
 ) -> Option<CriticalInterval> {
+    fit_with_errors(points, None, resamples, seed)
+}
+
+/// [`critical_fit_with_errors`] with τ1^J/N given instead of fitted, `(value, standard
+/// error)`, as the paper measured it (at its jamming state): the exponent is the log–log slope
+/// over the points below it, and each resample draws τ1^J within its error too.
+pub fn critical_fit_at_with_errors(
+    points: &[FitPoint],
+    tau1_j: (f64, f64),
+    resamples: usize,
+    seed: u64,
+) -> Option<CriticalInterval> {
+    fit_with_errors(points, Some(tau1_j), resamples, seed)
+}
+
+fn fit_with_errors(
+    points: &[FitPoint],
+    fixed: Option<(f64, f64)>,
+    resamples: usize,
+    seed: u64,
+) -> Option<CriticalInterval> {
     use rand::{Rng, SeedableRng};
     let pts: Vec<FitPoint> = points
         .iter()
@@ -240,7 +261,11 @@ pub fn critical_fit_with_errors(
         .zip(&sig)
         .map(|(p, &(_, sl))| (p.t, p.eta, weight(sl)))
         .collect();
-    let fit = critical_fit_weighted(&data, 4000)?;
+    let fit_to = |data: &[(f64, f64, f64)], tj: Option<f64>, steps: usize| match tj {
+        Some(tj) => critical_fit_fixed(data, tj),
+        None => critical_fit_weighted(data, steps),
+    };
+    let fit = fit_to(&data, fixed.map(|f| f.0), 4000)?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let mut normal = move || {
         // Box–Muller: one standard normal from two uniforms.
@@ -254,7 +279,8 @@ pub fn critical_fit_with_errors(
             .zip(&sig)
             .map(|(&(t, e, w), &(st, sl))| (t + st * normal(), e * (sl * normal()).exp(), w))
             .collect();
-        if let Some(f) = critical_fit_weighted(&copy, 1000) {
+        let tj = fixed.map(|(t, e)| t + or(e, 0.0).min(t.abs()) * normal());
+        if let Some(f) = fit_to(&copy, tj, 1000) {
             alphas.push(f.exponent);
             tjs.push(f.tau1_j);
         }
@@ -299,6 +325,30 @@ fn weighted_line(points: &[(f64, f64, f64)]) -> Option<(f64, f64, f64)> {
 }
 
 /// The scan of [`critical_fit`] on `(t, η_r, weight)` points with `steps` trial values of t_J.
+/// The weighted log–log line of `η_r` against `t_J − t` over the points with `t < t_J`
+/// (at least 3), with `t_J` given.
+fn critical_fit_fixed(points: &[(f64, f64, f64)], tj: f64) -> Option<CriticalFit> {
+    if !tj.is_finite() {
+        return None;
+    }
+    let logs: Vec<(f64, f64, f64)> = points
+        .iter()
+        .filter(|(t, e, w)| t.is_finite() && *t < tj && e.is_finite() && *e > 0.0 && w.is_finite())
+        .map(|&(t, e, w)| ((tj - t).ln(), e.ln(), w))
+        .collect();
+    if logs.len() < 3 {
+        return None;
+    }
+    let (a, b, r2) = weighted_line(&logs)?;
+    Some(CriticalFit {
+        tau1_j: tj,
+        exponent: b,
+        prefactor: a.exp(),
+        r2,
+        points: logs.len(),
+    })
+}
+
 fn critical_fit_weighted(points: &[(f64, f64, f64)], steps: usize) -> Option<CriticalFit> {
     let pts: Vec<_> = points
         .iter()
@@ -460,5 +510,50 @@ mod tests {
             critical_fit_with_errors(&data, 50, 4),
             critical_fit_with_errors(&data, 50, 4)
         );
+    }
+
+    /// With τ1^J given, as the paper measured it: the slope below it, the point at (or past)
+    /// it left out, the interval widened by τ1^J's own error, and a wrong τ1^J biases the slope.
+    #[test]
+    fn a_fit_at_a_given_jamming_value_recovers_the_planted_exponent() {
+        let (tj, alpha, amp) = (0.42, -1.8, 2.0);
+        let mut points: Vec<FitPoint> = [0.02, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.33, 0.36, 0.38]
+            .iter()
+            .enumerate()
+            .map(|(k, &t): (usize, &f64)| {
+                let eta =
+                    amp * (tj - t).powf(alpha) * (1.0 + 0.02 * if k % 2 == 0 { 1.0 } else { -1.0 });
+                FitPoint {
+                    t,
+                    t_err: 1e-4,
+                    eta,
+                    eta_err: 0.02 * eta,
+                }
+            })
+            .collect();
+        // The jamming state itself: at τ1^J, where the law diverges.
+        points.push(FitPoint {
+            t: tj,
+            t_err: 0.004,
+            eta: 900.0,
+            eta_err: 50.0,
+        });
+        let sharp = critical_fit_at_with_errors(&points, (tj, 1e-6), 300, 2).unwrap();
+        assert_eq!(sharp.fit.points, 10, "the jamming point is not fitted");
+        assert_eq!(sharp.fit.tau1_j, tj);
+        assert!((sharp.fit.exponent - alpha).abs() < 0.05, "{sharp:?}");
+        assert!(
+            sharp.exponent_95.0 < alpha && alpha < sharp.exponent_95.1,
+            "{sharp:?}"
+        );
+        let blurred = critical_fit_at_with_errors(&points, (tj, 0.004), 300, 2).unwrap();
+        assert!(
+            blurred.exponent_95.1 - blurred.exponent_95.0
+                > sharp.exponent_95.1 - sharp.exponent_95.0,
+            "{blurred:?} vs {sharp:?}"
+        );
+        let off = critical_fit_at_with_errors(&points, (tj + 0.05, 1e-6), 0, 2).unwrap();
+        assert!((off.fit.exponent - alpha).abs() > 0.2, "{off:?}");
+        assert!(critical_fit_at_with_errors(&points[..2], (tj, 0.0), 0, 2).is_none());
     }
 }

@@ -127,3 +127,41 @@ fn report_without_sizes_or_rheology_says_what_is_missing() {
     let md = std::fs::read_to_string(rep.dir.join("report.md")).unwrap();
     assert!(md.contains("## Missing figures"));
 }
+
+/// With the paper's jamming state among the points (3D φ = 0.57, σ̃ = 100), figure 7 also fits
+/// the law with τ1^J/N fixed at the value measured there, per convention.
+#[test]
+fn figure_7_fits_at_the_measured_jamming_value_when_the_jamming_state_ran() {
+    let tmp = tempfile::tempdir().unwrap();
+    let settings = SweepSettings {
+        strain: 0.3,
+        frame_every: 0.1,
+        fidelity: suspension::Fidelity::Drag,
+        transient: 0.1,
+        triangles: false,
+        seed: 5,
+        disp_max: None,
+        tolerance: None,
+        force_scale: Default::default(),
+        integrator: Default::default(),
+    };
+    let states = grid(&[3], &[0.56, 0.57], &[1.0, 10.0, 100.0], &[27]);
+    let sweep =
+        Sweep::create_or_extend(&tmp.path().join("sweep"), "test", settings, &states).unwrap();
+    sweep.run_all(&SyntheticSimulator::default(), 2).unwrap();
+    let rep = make_report(tmp.path()).unwrap();
+    let fig7 = rep.figures.iter().find(|f| f.number == "7").unwrap();
+    for b in ["open", "periodic"] {
+        let phrase = format!("3D {b} with τ1^J/N fixed at its measured");
+        assert!(
+            fig7.caption.contains(&phrase),
+            "{phrase:?} missing: {}",
+            fig7.caption
+        );
+    }
+    assert!(
+        fig7.caption.contains("φ = 0.57 at σ̃ = 100"),
+        "{}",
+        fig7.caption
+    );
+}

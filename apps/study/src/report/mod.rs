@@ -11,7 +11,9 @@ use crate::network::{files, read_averages, read_betti_mean, read_diagrams, Avera
 use crate::plot::{
     density_color, save, txt, Chart, Figure, Legend, OrPlot, Panels, PlotError, RefLine, Series,
 };
-use crate::stats::{critical_fit_with_errors, CriticalInterval, FitPoint, Stat};
+use crate::stats::{
+    critical_fit_at_with_errors, critical_fit_with_errors, CriticalInterval, FitPoint, Stat,
+};
 use crate::sweep::{PointStatus, StatePoint, Sweep, SweepSettings};
 use graph_persistence::PeriodicBox;
 use ordered_float::OrderedFloat;

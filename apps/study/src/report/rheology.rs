@@ -111,6 +111,7 @@ pub(super) fn fig7_viscosity_topology(
     out: &Path,
 ) -> anyhow::Result<Vec<FigureEntry>> {
     let gs = main_groups(points);
+    let jamming = jamming_values(&gs);
     let eta = |p: &PointData| p.averages.rheology.as_ref().and_then(|r| r.eta_r);
     let mut charts = Vec::new();
     let mut captions = Vec::new();
@@ -212,6 +213,36 @@ pub(super) fn fig7_viscosity_topology(
                         .filter(|p| p.0.is_finite() && p.1.is_finite())
                         .count()
                 )),
+            }
+            // The paper's way: τ1^J/N measured at its jamming state, not fitted.
+            let measured_j = jamming
+                .iter()
+                .find(|m| m.dim == dim)
+                .map(|m| match boundary {
+                    Boundary::Open => m.open,
+                    Boundary::Periodic => m.periodic,
+                })
+                .filter(|j| j.m().is_finite());
+            if let Some(j) = measured_j {
+                captions.push(
+                    match critical_fit_at_with_errors(&fit_points, (j.m(), j.e()), 1000, 1) {
+                        Some(CriticalInterval {
+                            fit, exponent_95, ..
+                        }) => format!(
+                            "{dim}D {b} with τ1^J/N fixed at its measured jamming value {} (the                              paper's procedure; the points below it): exponent {:.2} (95 %                              interval {:.2} to {:.2}, τ1^J's error included; paper −1.8), r² =                              {:.3}, {} points",
+                            j.show_error(3),
+                            fit.exponent,
+                            exponent_95.0,
+                            exponent_95.1,
+                            fit.r2,
+                            fit.points
+                        ),
+                        None => format!(
+                            "{dim}D {b} with τ1^J/N fixed at its measured value {}: fewer than 3                              points below it",
+                            j.show_error(3)
+                        ),
+                    },
+                );
             }
             let phis: Vec<f64> = pts.iter().map(|p| p.point.phi).collect();
             if let Some(t) = lowest_fraction_test(&fit_points, &phis) {
@@ -322,6 +353,11 @@ pub(super) fn lowest_fraction_test(points: &[FitPoint], phis: &[f64]) -> Option<
 /// is 2D; the sentence says which assignment the measured values are nearer to, in standard
 /// errors. `None` when neither dimension has that state point.
 pub(super) fn jamming_reading(groups: &[Group<'_>]) -> Option<String> {
+    jamming_sentence(&jamming_values(groups))
+}
+
+/// τ1/N at the paper's jamming state of each dimension that has that state point.
+fn jamming_values(groups: &[Group<'_>]) -> Vec<JammingValue> {
     let mut measured = Vec::new();
     for dim in [2usize, 3] {
         let phi = paper_densest_phi(dim);
@@ -339,7 +375,7 @@ pub(super) fn jamming_reading(groups: &[Group<'_>]) -> Option<String> {
             });
         }
     }
-    jamming_sentence(&measured)
+    measured
 }
 
 /// τ1/N of one dimension at the paper's jamming state.
