@@ -239,7 +239,7 @@ impl BlockFactor {
         fwd: &[usize],
     ) -> Option<BlockFactor> {
         let nd = fwd.len();
-        if nd % d != 0 || col_ptr.len() != nd + 1 {
+        if !nd.is_multiple_of(d) || col_ptr.len() != nd + 1 {
             return None;
         }
         let n = nd / d;
