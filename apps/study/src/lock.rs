@@ -3,9 +3,10 @@
 //! run) leaves the point to its holder instead of writing the same files at the same time.
 //!
 //! The lock names its holder (`pid`, host, start time) and is refreshed every minute while
-//! held. A lock is stale, and taken over, when its process is gone (same host, seen in
-//! `/proc`) or when it has not been refreshed for [`STALE_AFTER`] (another host, or no
-//! `/proc`): a run killed with SIGKILL or a lost node never blocks its point for long.
+//! held. A lock is stale, and taken over, when it has not been refreshed for [`STALE_AFTER`]
+//! (a lost node, a reused pid after a reboot) or, on the same host, as soon as its process is
+//! gone (seen in `/proc`): a run killed with SIGKILL never blocks its point for long. (A
+//! holder stopped with SIGSTOP for longer than that loses its lock.)
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -49,14 +50,18 @@ impl PointLock {
                 .open(&path)
             {
                 Ok(mut f) => {
-                    writeln!(
+                    let written = writeln!(
                         f,
                         "pid {} on {} since {}",
                         std::process::id(),
                         host(),
                         utc_minute(SystemTime::now())
-                    )
-                    .map_err(LockError::Io)?;
+                    );
+                    if let Err(e) = written {
+                        // An unreadable lock would hold the point until it went stale.
+                        let _ = std::fs::remove_file(&path);
+                        return Err(LockError::Io(e));
+                    }
                     return Ok(PointLock::hold(path));
                 }
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
@@ -124,17 +129,16 @@ fn is_stale(text: &str, modified: Option<SystemTime>, now: SystemTime) -> bool {
         _ => None,
     };
     let holder_host = text.split(" on ").nth(1).and_then(|s| s.split(' ').next());
-    let proc_fs = Path::new("/proc/self").exists();
-    if let (Some(pid), Some(h), true) = (pid, holder_host, proc_fs) {
-        if h == host() {
-            return !Path::new(&format!("/proc/{pid}")).exists();
-        }
-    }
-    // Another host, no /proc, or an unreadable lock: stale once it is no longer refreshed.
-    match modified {
+    let unrefreshed = match modified {
         Some(m) => now.duration_since(m).unwrap_or_default() > STALE_AFTER,
         None => true,
-    }
+    };
+    let proc_fs = Path::new("/proc/self").exists();
+    let gone = match (pid, holder_host, proc_fs) {
+        (Some(pid), Some(h), true) if h == host() => !Path::new(&format!("/proc/{pid}")).exists(),
+        _ => false,
+    };
+    unrefreshed || gone
 }
 
 /// This machine's name, as the lock records it.
@@ -201,7 +205,11 @@ mod tests {
         let fresh = Some(now);
         let old = Some(now - STALE_AFTER - Duration::from_secs(1));
         let me = format!("pid {} on {} since 0", std::process::id(), host());
-        assert!(!is_stale(&me, old, now), "this process is alive");
+        assert!(!is_stale(&me, fresh, now), "this process is alive");
+        assert!(
+            is_stale(&me, old, now),
+            "a live pid that stopped refreshing (reused)"
+        );
         if Path::new("/proc/self").exists() {
             // No process has pid 2^31 - 1 (the kernel's limit is lower).
             let gone = format!("pid 2147483647 on {} since 0", host());
