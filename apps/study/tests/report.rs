@@ -164,4 +164,9 @@ fn figure_7_fits_at_the_measured_jamming_value_when_the_jamming_state_ran() {
         "{}",
         fig7.caption
     );
+    assert!(
+        !fig7.caption.contains("  "),
+        "no run of spaces: {}",
+        fig7.caption
+    );
 }

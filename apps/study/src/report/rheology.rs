@@ -229,7 +229,10 @@ pub(super) fn fig7_viscosity_topology(
                         Some(CriticalInterval {
                             fit, exponent_95, ..
                         }) => format!(
-                            "{dim}D {b} with τ1^J/N fixed at its measured jamming value {} (the                              paper's procedure; the points below it): exponent {:.2} (95 %                              interval {:.2} to {:.2}, τ1^J's error included; paper −1.8), r² =                              {:.3}, {} points",
+                            "{dim}D {b} with τ1^J/N fixed at its measured jamming value {} (the \
+                             paper's procedure; the points below it): exponent {:.2} (95 % \
+                             interval {:.2} to {:.2}, τ1^J's error included; paper −1.8), r² = \
+                             {:.3}, {} points",
                             j.show_error(3),
                             fit.exponent,
                             exponent_95.0,
@@ -238,7 +241,8 @@ pub(super) fn fig7_viscosity_topology(
                             fit.points
                         ),
                         None => format!(
-                            "{dim}D {b} with τ1^J/N fixed at its measured value {}: fewer than 3                              points below it",
+                            "{dim}D {b} with τ1^J/N fixed at its measured value {}: fewer than 3 \
+                             points below it",
                             j.show_error(3)
                         ),
                     },
