@@ -324,7 +324,6 @@ fn weighted_line(points: &[(f64, f64, f64)]) -> Option<(f64, f64, f64)> {
     Some((my - b * mx, b, r2))
 }
 
-/// The scan of [`critical_fit`] on `(t, η_r, weight)` points with `steps` trial values of t_J.
 /// The weighted log–log line of `η_r` against `t_J − t` over the points with `t < t_J`
 /// (at least 3), with `t_J` given.
 fn critical_fit_fixed(points: &[(f64, f64, f64)], tj: f64) -> Option<CriticalFit> {
@@ -349,6 +348,7 @@ fn critical_fit_fixed(points: &[(f64, f64, f64)], tj: f64) -> Option<CriticalFit
     })
 }
 
+/// The scan of [`critical_fit`] on `(t, η_r, weight)` points with `steps` trial values of t_J.
 fn critical_fit_weighted(points: &[(f64, f64, f64)], steps: usize) -> Option<CriticalFit> {
     let pts: Vec<_> = points
         .iter()
