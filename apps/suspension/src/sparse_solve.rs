@@ -229,8 +229,8 @@ struct BlockFactor {
 
 impl BlockFactor {
     /// From a column-by-column lower factor (CSC, rows sorted) of the permuted matrix;
-    /// `None` where the permutation splits a particle's dofs or an entry lies above the
-    /// diagonal (not a factor this can regroup).
+    /// `None` where the permutation splits a particle's dofs, an entry lies above the diagonal
+    /// or a diagonal block is singular (not a factor this can regroup).
     fn from_columns(
         d: usize,
         col_ptr: &[usize],
@@ -239,7 +239,8 @@ impl BlockFactor {
         fwd: &[usize],
     ) -> Option<BlockFactor> {
         let nd = fwd.len();
-        if !nd.is_multiple_of(d) || col_ptr.len() != nd + 1 {
+        // The block sizes `solve` is compiled for.
+        if !matches!(d, 2 | 3 | 6) || !nd.is_multiple_of(d) || col_ptr.len() != nd + 1 {
             return None;
         }
         let n = nd / d;
@@ -295,7 +296,7 @@ impl BlockFactor {
             2 => self.solve_blocks::<2>(z),
             3 => self.solve_blocks::<3>(z),
             6 => self.solve_blocks::<6>(z),
-            d => unreachable!("block size {d}"),
+            d => unreachable!("block size {d}: from_columns builds only 2, 3 and 6"),
         }
     }
 
@@ -357,10 +358,10 @@ impl BlockFactor {
     }
 }
 
-/// Inverts in place the lower-triangular `d×d` row-major block `l` (its upper triangle is
-/// zero on entry and stays so); `None` for a zero or non-finite pivot.
+/// Inverts in place the lower-triangular `d×d` row-major block `l`, `d ≤ 6` (its upper
+/// triangle is zero on entry and stays so); `None` for a zero or non-finite pivot.
 fn invert_lower(l: &mut [f64], d: usize) -> Option<()> {
-    let mut inv = vec![0.0; d * d];
+    let mut inv = [0.0; 36];
     for c in 0..d {
         // Column c of the inverse: L x = e_c, by substitution from row c down.
         for r in c..d {
@@ -375,7 +376,7 @@ fn invert_lower(l: &mut [f64], d: usize) -> Option<()> {
             inv[r * d + c] = t / pivot;
         }
     }
-    l.copy_from_slice(&inv);
+    l.copy_from_slice(&inv[..d * d]);
     Some(())
 }
 
@@ -1028,6 +1029,8 @@ impl SparseResistance {
         }
         let cache = self.cache.as_mut().expect("cache was just set");
         cache.valid = false;
+        // Regrouped again below once the new factor exists (never left from an older one).
+        cache.blocked = None;
         // Fill the CSC values column by column; repeated pairs are consecutive in `order`.
         let mut pos = 0usize;
         let mut ord = 0usize;
@@ -1088,7 +1091,6 @@ impl SparseResistance {
                 particle: dof / d,
             });
         }
-        cache.blocked = None;
         if self.little_fill {
             if let (SymbolicCholeskyRaw::Simplicial(l), Some(perm)) =
                 (cache.symbolic.raw(), cache.symbolic.perm())
