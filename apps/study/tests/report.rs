@@ -5,6 +5,22 @@ use study::report::make_report;
 use study::sweep::{grid, Sweep, SweepSettings};
 use study::synthetic::SyntheticSimulator;
 
+/// The tiny sweeps' settings: `drag`, frames every 0.1 strain, no triangles.
+fn drag_settings(strain: f64, transient: f64, seed: u64) -> SweepSettings {
+    SweepSettings {
+        strain,
+        frame_every: 0.1,
+        fidelity: suspension::Fidelity::Drag,
+        transient,
+        triangles: false,
+        seed,
+        disp_max: None,
+        tolerance: None,
+        force_scale: Default::default(),
+        integrator: Default::default(),
+    }
+}
+
 #[test]
 fn report_of_a_tiny_sweep_has_every_figure() {
     let keep = std::env::var("STUDY_REPORT_DIR").ok();
@@ -12,18 +28,7 @@ fn report_of_a_tiny_sweep_has_every_figure() {
     let dir = keep
         .as_ref()
         .map_or(tmp.path().to_path_buf(), std::path::PathBuf::from);
-    let settings = SweepSettings {
-        strain: 0.4,
-        frame_every: 0.1,
-        fidelity: suspension::Fidelity::Drag,
-        transient: 0.1,
-        triangles: false,
-        seed: 3,
-        disp_max: None,
-        tolerance: None,
-        force_scale: Default::default(),
-        integrator: Default::default(),
-    };
+    let settings = drag_settings(0.4, 0.1, 3);
     let mut states = grid(&[2], &[0.78], &[1.0, 3.0, 10.0], &[36]);
     states.extend(grid(&[2], &[0.78], &[1.0, 10.0], &[16]));
     states.extend(grid(&[3], &[0.56], &[1.0, 10.0], &[27]));
@@ -88,18 +93,7 @@ fn report_of_a_tiny_sweep_has_every_figure() {
 #[test]
 fn report_without_sizes_or_rheology_says_what_is_missing() {
     let tmp = tempfile::tempdir().unwrap();
-    let settings = SweepSettings {
-        strain: 0.2,
-        frame_every: 0.1,
-        fidelity: suspension::Fidelity::Drag,
-        transient: 0.0,
-        triangles: false,
-        seed: 3,
-        disp_max: None,
-        tolerance: None,
-        force_scale: Default::default(),
-        integrator: Default::default(),
-    };
+    let settings = drag_settings(0.2, 0.0, 3);
     let sweep = Sweep::create_or_extend(
         tmp.path(),
         "t",
@@ -133,18 +127,7 @@ fn report_without_sizes_or_rheology_says_what_is_missing() {
 #[test]
 fn figure_7_fits_at_the_measured_jamming_value_when_the_jamming_state_ran() {
     let tmp = tempfile::tempdir().unwrap();
-    let settings = SweepSettings {
-        strain: 0.3,
-        frame_every: 0.1,
-        fidelity: suspension::Fidelity::Drag,
-        transient: 0.1,
-        triangles: false,
-        seed: 5,
-        disp_max: None,
-        tolerance: None,
-        force_scale: Default::default(),
-        integrator: Default::default(),
-    };
+    let settings = drag_settings(0.3, 0.1, 5);
     let states = grid(&[3], &[0.56, 0.57], &[1.0, 10.0, 100.0], &[27]);
     let sweep =
         Sweep::create_or_extend(&tmp.path().join("sweep"), "test", settings, &states).unwrap();
