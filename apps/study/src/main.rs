@@ -514,11 +514,14 @@ fn sweep_status(dir: &Path) -> Result<std::collections::BTreeMap<&'static str, u
     let live = study::slurm::live_tasks_of(&sweep);
     let mut counts = std::collections::BTreeMap::new();
     for p in &sweep.manifest.points {
-        let holder = study::lock::live_holder(&sweep.point_dir(p));
+        let status = sweep.status(p);
+        // Another local process holding the point's lock (a finished point has none left).
+        let holder =
+            study::lock::live_holder(&sweep.point_dir(p)).filter(|_| !status.is_complete());
         let text = study::slurm::status_text(&sweep, p, live.as_deref());
-        let kind = match (study::slurm::task_state(&sweep, p), sweep.status(p)) {
+        let kind = match (study::slurm::task_state(&sweep, p), &status) {
             _ if text.as_ref().is_some_and(|t| t.starts_with("stale")) => "stale",
-            (None, s) if holder.is_some() && !s.is_complete() => "running",
+            (None, _) if holder.is_some() => "running",
             (Some(study::slurm::TaskState::Queued { .. }), _) => "pending",
             (Some(study::slurm::TaskState::Running { .. }), _) => "running",
             (None, PointStatus::Done) => "done",
@@ -531,11 +534,11 @@ fn sweep_status(dir: &Path) -> Result<std::collections::BTreeMap<&'static str, u
         // Queued or running as a Slurm task (from the point's markers), else the folder's state.
         let text = match (text, holder) {
             (Some(t), _) => t,
-            (None, Some(h)) if !sweep.status(p).is_complete() => format!(
+            (None, Some(h)) => format!(
                 "running ({h}, strain {:.2})",
                 sweep.run_folder(p).latest_strain()
             ),
-            (None, _) => match sweep.status(p) {
+            (None, None) => match status {
                 PointStatus::Failed(m) => format!(
                     "failed: {} (log: {})",
                     m.lines().next().unwrap_or(""),
