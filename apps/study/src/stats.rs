@@ -162,6 +162,10 @@ pub struct CriticalFit {
     pub prefactor: f64,
     /// r² of the log–log line at the best τ1^J.
     pub r2: f64,
+    /// Weighted squared residuals of `ln η_r` per degree of freedom: about 1 where the law
+    /// describes the points within their errors, far above where it does not (NaN without a
+    /// degree of freedom; 1 for unweighted fits, whose weights carry no errors).
+    pub chi2_per_dof: f64,
     /// Points used.
     pub points: usize,
 }
@@ -201,9 +205,12 @@ pub struct CriticalInterval {
 }
 
 /// [`critical_fit`] with the points' errors: the fit weights each point by its `ln η_r`
-/// error, and the 95 % intervals come from refitting `resamples` copies of the data with
-/// every `t` and `ln η_r` drawn from a normal distribution of its standard error (seeded,
-/// so reproducible). Points with a missing or zero error get the median error of the others.
+/// error, and the 95 % intervals come from refitting `resamples` copies of the data, each
+/// drawn point by point with replacement (a case bootstrap) and every drawn `t` and `ln η_r`
+/// moved by a normal deviate of its standard error (seeded, so reproducible). The case draw is
+/// what widens the interval where the points scatter about the law by more than their errors
+/// (`chi2_per_dof` ≫ 1); the deviates alone would not. Points with a missing or zero error get
+/// the median error of the others.
 pub fn critical_fit_with_errors(
     points: &[FitPoint],
     resamples: usize,
@@ -272,12 +279,15 @@ fn fit_with_errors(
         let (u, v): (f64, f64) = (rng.gen_range(f64::EPSILON..1.0), rng.gen());
         (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
     };
+    let mut pick = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x9e37_79b9_7f4a_7c15);
     let (mut alphas, mut tjs) = (Vec::new(), Vec::new());
     for _ in 0..resamples {
-        let copy: Vec<(f64, f64, f64)> = data
-            .iter()
-            .zip(&sig)
-            .map(|(&(t, e, w), &(st, sl))| (t + st * normal(), e * (sl * normal()).exp(), w))
+        let copy: Vec<(f64, f64, f64)> = (0..data.len())
+            .map(|_| {
+                let k = pick.gen_range(0..data.len());
+                let ((t, e, w), (st, sl)) = (data[k], sig[k]);
+                (t + st * normal(), e * (sl * normal()).exp(), w)
+            })
             .collect();
         let tj = fixed.map(|(t, e)| t + or(e, 0.0).min(t.abs()) * normal());
         if let Some(f) = fit_to(&copy, tj, 1000) {
@@ -344,8 +354,26 @@ fn critical_fit_fixed(points: &[(f64, f64, f64)], tj: f64) -> Option<CriticalFit
         exponent: b,
         prefactor: a.exp(),
         r2,
+        chi2_per_dof: per_dof(residual(&logs, a, b), logs.len(), 2),
         points: logs.len(),
     })
+}
+
+/// Weighted squared residuals of `(x, y, w)` points about the line `y = a + b x`.
+fn residual(points: &[(f64, f64, f64)], a: f64, b: f64) -> f64 {
+    points
+        .iter()
+        .map(|&(x, y, w)| w * (y - a - b * x).powi(2))
+        .sum()
+}
+
+/// `chi2` per degree of freedom of `n` points and `params` fitted parameters (NaN without one).
+fn per_dof(chi2: f64, n: usize, params: usize) -> f64 {
+    if n > params {
+        chi2 / (n - params) as f64
+    } else {
+        f64::NAN
+    }
 }
 
 /// The scan of [`critical_fit`] on `(t, η_r, weight)` points with `steps` trial values of t_J.
@@ -374,10 +402,7 @@ fn critical_fit_weighted(points: &[(f64, f64, f64)], steps: usize) -> Option<Cri
         let Some((a, b, r2)) = weighted_line(&logs) else {
             continue;
         };
-        let res: f64 = logs
-            .iter()
-            .map(|&(x, y, w)| w * (y - a - b * x).powi(2))
-            .sum();
+        let res = residual(&logs, a, b);
         if best.as_ref().is_none_or(|(r, _)| res < *r) {
             best = Some((
                 res,
@@ -386,6 +411,7 @@ fn critical_fit_weighted(points: &[(f64, f64, f64)], steps: usize) -> Option<Cri
                     exponent: b,
                     prefactor: a.exp(),
                     r2,
+                    chi2_per_dof: per_dof(res, pts.len(), 3),
                     points: pts.len(),
                 },
             ));
@@ -510,6 +536,48 @@ mod tests {
             critical_fit_with_errors(&data, 50, 4),
             critical_fit_with_errors(&data, 50, 4)
         );
+    }
+
+    /// Points that miss the law by more than their errors: χ² per degree of freedom says so,
+    /// and the interval widens (the case draw), where a draw within the stated errors alone
+    /// would give the same width as for points on the law.
+    #[test]
+    fn scatter_beyond_the_errors_shows_in_chi2_and_widens_the_interval() {
+        let (tj, alpha, amp) = (0.42, -1.8, 2.0);
+        let ts = [0.02, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.33, 0.36, 0.38];
+        let make = |offset: f64, rel_err: f64| -> Vec<FitPoint> {
+            ts.iter()
+                .enumerate()
+                .map(|(k, &t): (usize, &f64)| {
+                    let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+                    let eta = amp * (tj - t).powf(alpha) * (sign * offset).exp();
+                    FitPoint {
+                        t,
+                        t_err: 1e-5,
+                        eta,
+                        eta_err: rel_err * eta,
+                    }
+                })
+                .collect()
+        };
+        let width = |c: &CriticalInterval| c.exponent_95.1 - c.exponent_95.0;
+        // Scattered by one stated error: χ²/dof near 1.
+        let honest = critical_fit_at_with_errors(&make(0.05, 0.05), (tj, 0.0), 400, 3).unwrap();
+        assert!((0.7..2.0).contains(&honest.fit.chi2_per_dof), "{honest:?}");
+        // The same scatter, errors stated ten times smaller.
+        let missed = critical_fit_at_with_errors(&make(0.05, 0.005), (tj, 0.0), 400, 3).unwrap();
+        assert!(missed.fit.chi2_per_dof > 50.0, "{missed:?}");
+        let on_law = critical_fit_at_with_errors(&make(0.0, 0.005), (tj, 0.0), 400, 3).unwrap();
+        assert!(on_law.fit.chi2_per_dof < 1e-6, "{on_law:?}");
+        assert!(
+            width(&missed) > 3.0 * width(&on_law),
+            "{missed:?} vs {on_law:?}"
+        );
+        // The free fit reports it too (three fitted parameters).
+        let free = critical_fit_with_errors(&make(0.05, 0.005), 0, 1).unwrap();
+        assert!(free.fit.chi2_per_dof > 20.0, "{free:?}");
+        let three = critical_fit_with_errors(&make(0.05, 0.05)[..3], 0, 1).unwrap();
+        assert!(three.fit.chi2_per_dof.is_nan(), "{three:?}");
     }
 
     /// With τ1^J given, as the paper measured it: the slope below it, the point at (or past)

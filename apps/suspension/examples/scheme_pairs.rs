@@ -15,6 +15,8 @@
 //! - `integrators`: the second-order two-stage integrators (`heun`, `midpoint`; implicit
 //!   springs) at growing `disp_max`, with the euler default and the reference simulator's
 //!   scheme, against the same reference as `schemes`.
+//! - `halving`: the midpoint default against midpoint at a quarter of its step, where the
+//!   explicit reference is too expensive (σ̃ ≥ 50 in 3D).
 //! - `stiffness`: k_n halved and doubled against the default. A new stiffness starts from the
 //!   default's overlaps, far from its own, so give it a `SETTLE` to relax (0.1 strain leaves
 //!   part of the relaxation in the window, 0.3 less; the pairing weakens as it grows).
@@ -178,6 +180,42 @@ const INTEGRATORS: [Row; 10] = [
     },
 ];
 
+/// Step halving of the midpoint scheme itself, for states beyond those the explicit reference
+/// can afford (its step shrinks with the stiffness, k_n ∝ σ̃): the reference is midpoint at a
+/// quarter of the default step. A second-order scheme's error falls 4× per halving, so the
+/// reference's own is 1/16 of the default row's and the paired difference of the default row
+/// measures its error to within that.
+const HALVING: [Row; 4] = [
+    Row {
+        name: "midpoint, disp_max 7.5e-4",
+        apply: |c| {
+            c.integrator = Integrator::Midpoint;
+            c.disp_max = 7.5e-4;
+        },
+    },
+    Row {
+        name: "midpoint, disp_max 1.5e-3",
+        apply: |c| {
+            c.integrator = Integrator::Midpoint;
+            c.disp_max = 1.5e-3;
+        },
+    },
+    Row {
+        name: "midpoint, disp_max 3e-3 (default)",
+        apply: |c| {
+            c.integrator = Integrator::Midpoint;
+            c.disp_max = 3e-3;
+        },
+    },
+    Row {
+        name: "midpoint, disp_max 6e-3",
+        apply: |c| {
+            c.integrator = Integrator::Midpoint;
+            c.disp_max = 6e-3;
+        },
+    },
+];
+
 const STIFFNESS: [Row; 3] = [
     Row {
         name: "k_n default",
@@ -208,13 +246,15 @@ struct Window {
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let usage = "usage: scheme_pairs schemes|stiffness|tolerance|integrators DIM N PHI STRESS \
+    let usage =
+        "usage: scheme_pairs schemes|stiffness|tolerance|integrators|halving DIM N PHI STRESS \
                  [WINDOWS] [WINDOW] [SPACING] [TRANSIENT] [SEED] [SETTLE]";
     let rows: &[Row] = match args.first().map(String::as_str) {
         Some("schemes") if args.len() >= 5 => &SCHEMES,
         Some("stiffness") if args.len() >= 5 => &STIFFNESS,
         Some("tolerance") if args.len() >= 5 => &TOLERANCES,
         Some("integrators") if args.len() >= 5 => &INTEGRATORS,
+        Some("halving") if args.len() >= 5 => &HALVING,
         _ => {
             eprintln!("{usage}");
             std::process::exit(2);

@@ -558,8 +558,8 @@ pub(super) fn fig9_boundary(points: &[PointData], out: &Path) -> anyhow::Result<
     let rows = boundary_rows(points);
     if rows.is_empty() {
         anyhow::bail!(
-            "needs the same (dimension, φ) at two or more system sizes N; run `study boundary` (it writes a \
-             sweep the report picks up)"
+            "needs the same (dimension, φ) at two or more system sizes N: the size sweeps of `study \
+             full` (size-3d, size-2d) or `study boundary` write them"
         );
     }
     let mut by: BTreeMap<(usize, Phi), Vec<BoundaryRow>> = BTreeMap::new();

@@ -196,7 +196,7 @@ pub(super) fn fig7_viscosity_topology(
                     });
                     captions.push(format!(
                         "{dim}D {b}: fitted exponent {:.2} (95 % interval {:.2} to {:.2}; paper −1.8), τ1^J/N = \
-                         {:.3} ({:.3} to {:.3}; paper {paper_j}), r² = {:.3}, {} points",
+                         {:.3} ({:.3} to {:.3}; paper {paper_j}), r² = {:.3}, χ²/dof {:.1}, {} points",
                         fit.exponent,
                         exponent_95.0,
                         exponent_95.1,
@@ -204,6 +204,7 @@ pub(super) fn fig7_viscosity_topology(
                         tau1_j_95.0,
                         tau1_j_95.1,
                         fit.r2,
+                        fit.chi2_per_dof,
                         fit.points
                     ));
                 }
@@ -224,20 +225,28 @@ pub(super) fn fig7_viscosity_topology(
                 })
                 .filter(|j| j.m().is_finite());
             if let Some(j) = measured_j {
+                // The jamming state defines τ1^J; it is not a point of the law below it.
+                let below: Vec<FitPoint> = fit_points
+                    .iter()
+                    .zip(&pts)
+                    .filter(|(_, p)| !is_jamming_state(p))
+                    .map(|(f, _)| *f)
+                    .collect();
                 captions.push(
-                    match critical_fit_at_with_errors(&fit_points, (j.m(), j.e()), 1000, 1) {
+                    match critical_fit_at_with_errors(&below, (j.m(), j.e()), 1000, 1) {
                         Some(CriticalInterval {
                             fit, exponent_95, ..
                         }) => format!(
                             "{dim}D {b} with τ1^J/N fixed at its measured jamming value {} (the \
                              paper's procedure; the points below it): exponent {:.2} (95 % \
                              interval {:.2} to {:.2}, τ1^J's error included; paper −1.8), r² = \
-                             {:.3}, {} points",
+                             {:.3}, χ²/dof {:.1}, {} points",
                             j.show_error(3),
                             fit.exponent,
                             exponent_95.0,
                             exponent_95.1,
                             fit.r2,
+                            fit.chi2_per_dof,
                             fit.points
                         ),
                         None => format!(
@@ -294,7 +303,9 @@ pub(super) fn fig7_viscosity_topology(
             "Left: η_r against τ1/N, every state point (all φ and σ̃ of the largest N), open and periodic \
              conventions. Right: η_r against (τ1^J − τ1)/N in log–log, with the least-squares fit of \
              η_r = A((τ1^J − τ1)/N)^α (τ1^J scanned above the largest τ1/N; each point weighted by its η_r error; \
-             95 % intervals from 1000 resamples of the points within their block-averaged errors). {}. {}",
+             95 % intervals from 1000 resamples, the points drawn with replacement and each moved within its \
+             block-averaged errors, which widens them where the points miss the law by more than their errors, \
+             χ²/dof ≫ 1). {}. {}",
             captions.join("; "),
             provenance(&used)
         ),
@@ -367,9 +378,9 @@ fn jamming_values(groups: &[Group<'_>]) -> Vec<JammingValue> {
         let phi = paper_densest_phi(dim);
         let at_jamming = groups
             .iter()
-            .filter(|(k, _)| k.0 == dim && (k.1 .0 - phi).abs() < 1e-9)
+            .filter(|(k, _)| k.0 == dim)
             .flat_map(|(_, v)| v.iter().copied())
-            .find(|p| (p.stress() - 100.0).abs() < 1e-6);
+            .find(|p| is_jamming_state(p));
         if let Some(p) = at_jamming {
             measured.push(JammingValue {
                 dim,
@@ -380,6 +391,11 @@ fn jamming_values(groups: &[Group<'_>]) -> Vec<JammingValue> {
         }
     }
     measured
+}
+
+/// Is this the paper's jamming state of its dimension: the densest fraction at σ̃ = 100?
+fn is_jamming_state(p: &PointData) -> bool {
+    (p.point.phi - paper_densest_phi(p.point.dim)).abs() < 1e-9 && (p.stress() - 100.0).abs() < 1e-6
 }
 
 /// τ1/N of one dimension at the paper's jamming state.
