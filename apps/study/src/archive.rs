@@ -7,12 +7,20 @@
 //! which need frames and per-frame diagrams, are then listed as missing) and `study full --out
 //! COPY` continues the campaign from it, never redoing an archived point. So a campaign whose
 //! working folder is lost restarts from its last commit, not from nothing.
+//!
+//! A point still running (or killed) is parked: its run's configuration, last checkpoint and
+//! rheology rows, without its frames, and a [`LOST_PREFIX_MARKER`] in its frames folder. A
+//! campaign continued from the archive resumes it from that checkpoint: its η_r comes from
+//! every row, its network averages from the frames written after the checkpoint (fewer
+//! frames, which its `frames` count shows). Once the point has ended, the next archive
+//! replaces the parked run by the ended point's files.
 
 use crate::network::files;
 use crate::report::find_sweeps;
-use crate::sweep::{PointStatus, Sweep, DONE, JAMMED, MANIFEST, SIM_DONE};
+use crate::sweep::{Sweep, DONE, JAMMED, MANIFEST, RUN_SUBDIR, SIM_DONE};
 use anyhow::{bail, Context, Result};
 use std::path::Path;
+use suspension::frames_io::{FRAMES_SUBDIR, LOST_PREFIX_MARKER};
 
 /// Files of a point folder that are archived (those present).
 pub const POINT_FILES: [&str; 4] = ["point.json", DONE, SIM_DONE, JAMMED];
@@ -33,6 +41,8 @@ pub struct ArchiveSummary {
     pub sweeps: usize,
     /// Ended points archived.
     pub points: usize,
+    /// Unended points parked (their checkpoint, without frames).
+    pub parked: usize,
     /// Files written (unchanged files are not rewritten).
     pub written: usize,
     /// Bytes of the archived files.
@@ -40,7 +50,8 @@ pub struct ArchiveSummary {
 }
 
 /// Copy the ended points of every sweep under `from` into `to` (same layout), each file
-/// atomically. Points that have not ended are left out; files already equal are left alone.
+/// atomically, and park the points that have a checkpoint but have not ended (module doc).
+/// Files already equal are left alone.
 pub fn archive(from: &Path, to: &Path) -> Result<ArchiveSummary> {
     let sweeps = find_sweeps(from);
     if sweeps.is_empty() {
@@ -67,12 +78,20 @@ pub fn archive(from: &Path, to: &Path) -> Result<ArchiveSummary> {
         let dest = to.join(rel);
         copy(&sd.join(MANIFEST), &dest.join(MANIFEST), &mut summary)?;
         for p in &sweep.manifest.points {
-            if !matches!(sweep.status(p), PointStatus::Done | PointStatus::Jammed(_)) {
+            let src = sweep.point_dir(p);
+            let dst = dest.join("points").join(p.dir_name());
+            if !sweep.status(p).is_complete() {
+                if park(&sweep.run_folder(p), &src, &dst, &mut summary)? {
+                    summary.parked += 1;
+                }
                 continue;
             }
             summary.points += 1;
-            let src = sweep.point_dir(p);
-            let dst = dest.join("points").join(p.dir_name());
+            let parked = dst.join(RUN_SUBDIR);
+            if parked.is_dir() {
+                std::fs::remove_dir_all(&parked)
+                    .with_context(|| format!("removing {}", parked.display()))?;
+            }
             for name in POINT_FILES {
                 copy_if_present(&src.join(name), &dst.join(name), &mut summary)?;
             }
@@ -83,6 +102,39 @@ pub fn archive(from: &Path, to: &Path) -> Result<ArchiveSummary> {
         }
     }
     Ok(summary)
+}
+
+/// Parks an unended point that has a checkpoint: `point.json` (if written), then the run's `run.toml`,
+/// checkpoint and rheology rows, in that order (rows copied after the checkpoint are at least
+/// as many as it needs; resume drops the rest), and the lost-prefix marker. `false` when there
+/// is no checkpoint to park.
+fn park(
+    run: &suspension::folder::RunFolder,
+    src: &Path,
+    dst: &Path,
+    summary: &mut ArchiveSummary,
+) -> Result<bool> {
+    if !run.checkpoint().is_file() {
+        return Ok(false);
+    }
+    let to = dst.join(RUN_SUBDIR);
+    copy_if_present(&src.join("point.json"), &dst.join("point.json"), summary)?;
+    for from in [run.run_toml(), run.checkpoint(), run.rheology_csv()] {
+        let name = from.file_name().expect("a file name");
+        copy(&from, &to.join(name), summary)?;
+    }
+    let marker = to.join(FRAMES_SUBDIR).join(LOST_PREFIX_MARKER);
+    if !marker.is_file() {
+        std::fs::create_dir_all(to.join(FRAMES_SUBDIR))
+            .with_context(|| format!("creating {}", to.join(FRAMES_SUBDIR).display()))?;
+        crate::network::write_atomic(
+            &marker,
+            b"This run was archived without its frames: the frames before its checkpoint are lost.\n",
+        )
+        .with_context(|| format!("writing {}", marker.display()))?;
+        summary.written += 1;
+    }
+    Ok(true)
 }
 
 fn absolute(p: &Path) -> Result<std::path::PathBuf> {

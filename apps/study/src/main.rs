@@ -74,7 +74,8 @@ enum Command {
         dir: PathBuf,
     },
     /// Copy a campaign's ended points without their frames into a folder small enough to
-    /// commit; the copy is a campaign folder that `report` reads and `full --out` continues.
+    /// commit, and park the unended ones (their checkpoint, without frames); the copy is a
+    /// campaign folder that `report` reads and `full --out` continues.
     #[command(after_help = "Example: study archive study-full apps/study/docs/campaign/data")]
     Archive {
         /// The campaign (or sweep) folder.
@@ -379,8 +380,10 @@ fn run(cli: Cli) -> Result<()> {
         Command::Archive { from, to } => {
             let s = study::archive::archive(&from, &to)?;
             eprintln!(
-                "archive: {} ended points of {} sweeps in {} ({} files written, {:.1} MB)",
+                "archive: {} ended points and {} parked (checkpoint without frames) of {} sweeps \
+                 in {} ({} files written, {:.1} MB)",
                 s.points,
+                s.parked,
                 s.sweeps,
                 to.display(),
                 s.written,

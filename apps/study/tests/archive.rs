@@ -133,3 +133,131 @@ fn an_archive_reports_like_its_campaign_and_continues_it() {
     let err = archive(&tmp.path().join("nothing"), &copy).unwrap_err();
     assert!(format!("{err}").contains("no sweep"), "{err}");
 }
+
+/// A point killed part-way is parked (its checkpoint and rows, without frames). A campaign
+/// continued from the archive after its working folder is lost resumes it: η_r equal to the
+/// uninterrupted run's (every row kept), the network over the frames written after the
+/// checkpoint only. Once it has ended, the next archive holds no run data for it.
+#[test]
+fn a_killed_point_is_parked_and_finished_from_the_archive() {
+    use study::network::{files, read_averages};
+    use study::simulator::{suspension_config, SuspensionSimulator};
+    let tmp = tempfile::tempdir().unwrap();
+    let settings = SweepSettings {
+        strain: 0.7,
+        frame_every: 0.01,
+        fidelity: suspension::Fidelity::Drag,
+        transient: 0.1,
+        triangles: false,
+        seed: 3,
+        disp_max: None,
+        tolerance: None,
+        force_scale: Default::default(),
+        integrator: Default::default(),
+    };
+    let states = grid(&[2], &[0.7], &[1.0], &[40]);
+    let make = |name: &str| {
+        Sweep::create_or_extend(
+            &tmp.path().join(name).join("sweep-2d"),
+            "test",
+            settings.clone(),
+            &states,
+        )
+        .unwrap()
+    };
+    let averages = |sweep: &Sweep| {
+        read_averages(
+            &sweep
+                .point_dir(&sweep.manifest.points[0])
+                .join("network")
+                .join(files::AVERAGES_JSON),
+        )
+        .unwrap()
+    };
+    // The uninterrupted run, through the same sweep pipeline.
+    let whole = make("whole");
+    let p = whole.manifest.points[0].clone();
+    let cfg = suspension_config(&p, &settings).unwrap();
+    let quiet = suspension::RunOptions {
+        progress: false,
+        ..Default::default()
+    };
+    let total = suspension::run_with(&cfg, whole.run_folder(&p).path(), &quiet)
+        .unwrap()
+        .steps;
+    whole.run_all(&SuspensionSimulator, 1).unwrap();
+    let whole_avg = averages(&whole);
+
+    // The same point stopped by a guard after its first chunk (50 frames): resumable.
+    let campaign = make("campaign");
+    let stopped = suspension::run_with(
+        &cfg,
+        campaign.run_folder(&p).path(),
+        &suspension::RunOptions {
+            max_steps: Some(total * 4 / 5),
+            ..quiet
+        },
+    )
+    .unwrap();
+    assert_eq!(stopped.outcome, suspension::RunOutcome::Stopped);
+    assert_eq!(campaign.status(&p), PointStatus::Partial);
+
+    let archived = tmp.path().join("archive");
+    let s = archive(&tmp.path().join("campaign"), &archived).unwrap();
+    assert_eq!((s.points, s.parked), (0, 1), "{s:?}");
+    let parked = archived
+        .join("sweep-2d/points")
+        .join(p.dir_name())
+        .join("sim");
+    for f in [
+        "run.toml",
+        "checkpoint.bin",
+        "rheology.csv",
+        "frames/LOST-PREFIX",
+    ] {
+        assert!(parked.join(f).is_file(), "{f}");
+    }
+    assert!(
+        !parked.join("frames/particles").exists(),
+        "no frames parked"
+    );
+
+    // The working folder is lost; the campaign continues from a copy of the archive.
+    let restored = tmp.path().join("restored");
+    copy_tree(&archived, &restored);
+    let cont = Sweep::open(&restored.join("sweep-2d")).unwrap();
+    let rep = cont.run_all(&SuspensionSimulator, 1).unwrap();
+    assert_eq!(rep.outcomes, vec![(0, PointOutcome::Resumed)]);
+    assert_eq!(cont.status(&p), PointStatus::Done);
+    let avg = averages(&cont);
+    let eta = |a: &study::network::Averages| a.rheology.as_ref().and_then(|r| r.eta_r).unwrap();
+    assert_eq!(
+        eta(&avg),
+        eta(&whole_avg),
+        "every rheology row survives the park"
+    );
+    let frames = |a: &study::network::Averages| a.conventions[0].frames;
+    assert!(
+        0 < frames(&avg) && frames(&avg) < frames(&whole_avg) - 30,
+        "{} frames after the checkpoint, {} in the whole run",
+        frames(&avg),
+        frames(&whole_avg)
+    );
+
+    // Archived again once ended: the parked run data goes.
+    let s = archive(&restored, &archived).unwrap();
+    assert_eq!((s.points, s.parked), (1, 0), "{s:?}");
+    assert!(!parked.exists());
+}
+
+fn copy_tree(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap().flatten() {
+        let (src, dst) = (e.path(), to.join(e.file_name()));
+        if src.is_dir() {
+            copy_tree(&src, &dst);
+        } else {
+            std::fs::copy(&src, &dst).unwrap();
+        }
+    }
+}

@@ -68,6 +68,10 @@ pub const FRAMES_SUBDIR: &str = "frames";
 pub const PARTICLES_TABLE: &str = "particles";
 /// The table of interactions (one row per interacting pair per frame).
 pub const INTERACTIONS_TABLE: &str = "interactions";
+/// Marker file in a frames directory: the chunks before the first one present were lost on
+/// purpose (a run continued from a checkpoint archived without its frames). With it, reading
+/// starts at the first chunk present; without it, a chunk missing at the start is an error.
+pub const LOST_PREFIX_MARKER: &str = "LOST-PREFIX";
 /// The format version written into every file's metadata (`suspension.format`).
 pub const FORMAT_VERSION: u32 = 1;
 
@@ -1609,7 +1613,8 @@ pub fn read_run(dir: &Path) -> Result<Vec<Frame>> {
 /// The frames of the frames directory `dir` one chunk at a time, in order, so that memory
 /// holds one chunk whatever the run's length. Temporary files and orphan interactions files
 /// are ignored; a gap in the chunk numbering or in the frame numbering is an error (after
-/// which the iterator ends). A directory without a `particles/` table is an error (with a
+/// which the iterator ends), except before the first chunk present when the directory holds
+/// [`LOST_PREFIX_MARKER`]. A directory without a `particles/` table is an error (with a
 /// hint when `dir/frames` is one); an empty table gives no chunks.
 pub fn read_run_chunks(dir: &Path) -> Result<RunChunks> {
     let table = dir.join(PARTICLES_TABLE);
@@ -1632,6 +1637,7 @@ pub fn read_run_chunks(dir: &Path) -> Result<RunChunks> {
         chunks: list_chunks(dir)?.into_iter(),
         next_chunk: 0,
         next_frame: 0,
+        lost_prefix: dir.join(LOST_PREFIX_MARKER).is_file(),
     })
 }
 
@@ -1642,10 +1648,19 @@ pub struct RunChunks {
     chunks: std::vec::IntoIter<usize>,
     next_chunk: usize,
     next_frame: usize,
+    /// The chunks before the first present were lost on purpose ([`LOST_PREFIX_MARKER`]):
+    /// the first chunk read sets where the numbering starts.
+    lost_prefix: bool,
 }
 
 impl RunChunks {
     fn check_next(&mut self, c: usize) -> Result<Vec<Frame>> {
+        if std::mem::take(&mut self.lost_prefix) {
+            let (info, frames) = read_chunk_with_info(&self.dir, c)?;
+            self.next_chunk = c + 1;
+            self.next_frame = info.first_frame + frames.len();
+            return Ok(frames);
+        }
         if c != self.next_chunk {
             return Err(FramesError::MissingChunk {
                 dir: self.dir.clone(),

@@ -7,7 +7,7 @@ use suspension::frame::{Frame, Interaction, InteractionKind};
 use suspension::frames_io::{
     chunk_info, chunk_path, list_chunks, read_chunk, read_run, remove_chunks_after,
     remove_chunks_from, write_chunk, write_chunk_at, FramesError, INTERACTIONS_TABLE,
-    PARTICLES_TABLE,
+    LOST_PREFIX_MARKER, PARTICLES_TABLE,
 };
 
 /// A frame with awkward values (not representable in short decimal, tiny, huge, negative
@@ -297,6 +297,29 @@ fn missing_pieces_are_named() {
     assert!(matches!(
         read_chunk(dir, 7).unwrap_err(),
         FramesError::MissingChunk { chunk: 7, .. }
+    ));
+}
+
+/// A run continued from a checkpoint archived without its frames: with the marker, reading
+/// starts at the first chunk present and still checks the numbering after it.
+#[test]
+fn a_marked_lost_prefix_is_skipped_and_nothing_else() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let f = vec![frame(2, 4, 5), frame(2, 4, 5)];
+    write_chunk_at(dir, 3, 6, &f).unwrap();
+    write_chunk_at(dir, 4, 8, &f).unwrap();
+    assert!(matches!(
+        read_run(dir).unwrap_err(),
+        FramesError::MissingChunk { chunk: 0, .. }
+    ));
+    fs::write(dir.join(LOST_PREFIX_MARKER), "").unwrap();
+    assert_eq!(read_run(dir).unwrap().len(), 4);
+    // A gap after the first chunk present is still an error.
+    write_chunk_at(dir, 6, 12, &f).unwrap();
+    assert!(matches!(
+        read_run(dir).unwrap_err(),
+        FramesError::MissingChunk { chunk: 5, .. }
     ));
 }
 
