@@ -547,10 +547,7 @@ fn sweep_status(dir: &Path) -> Result<std::collections::BTreeMap<&'static str, u
                     m.lines().next().unwrap_or(""),
                     study::slurm::failure_log(&sweep, p).display()
                 ),
-                PointStatus::Partial => format!(
-                    "started (strain {:.2})",
-                    sweep.run_folder(p).latest_strain()
-                ),
+                PointStatus::Partial => partial_state(&sweep.run_folder(p)),
                 PointStatus::Jammed(m) => format!("{m} (eta_r infinite; no network)"),
                 other => format!("{other:?}").to_lowercase(),
             },
@@ -558,6 +555,27 @@ fn sweep_status(dir: &Path) -> Result<std::collections::BTreeMap<&'static str, u
         println!("{:4} {:40} {}", p.index, p.dir_name(), text);
     }
     Ok(counts)
+}
+
+/// A started point that is not running: where it resumes (its last checkpoint), and whether it
+/// was restored from an archive without its earlier frames.
+fn partial_state(run: &suspension::folder::RunFolder) -> String {
+    let at = match suspension::run_status(run.path()) {
+        Ok(suspension::RunStatus::InProgress { strain, .. })
+        | Ok(suspension::RunStatus::Stopped { strain, .. }) => {
+            format!("resumes from strain {strain:.2}")
+        }
+        _ => format!("strain {:.2}", run.latest_strain()),
+    };
+    if run
+        .frames_dir()
+        .join(suspension::frames_io::LOST_PREFIX_MARKER)
+        .is_file()
+    {
+        format!("parked ({at}; the frames before it were not archived)")
+    } else {
+        format!("started ({at})")
+    }
 }
 
 fn report(dir: &Path) -> Result<()> {

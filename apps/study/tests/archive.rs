@@ -221,6 +221,16 @@ fn a_killed_point_is_parked_and_finished_from_the_archive() {
         !parked.join("frames/particles").exists(),
         "no frames parked"
     );
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_study"))
+        .arg("status")
+        .arg(&archived)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&status.stdout);
+    assert!(
+        text.contains("parked (resumes from strain 0.") && text.contains("were not archived"),
+        "{text}"
+    );
 
     // The working folder is lost; the campaign continues from a copy of the archive.
     let restored = tmp.path().join("restored");
