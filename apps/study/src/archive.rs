@@ -104,10 +104,10 @@ pub fn archive(from: &Path, to: &Path) -> Result<ArchiveSummary> {
     Ok(summary)
 }
 
-/// Parks an unended point that has a checkpoint: `point.json` (if written), then the run's `run.toml`,
-/// checkpoint and rheology rows, in that order (rows copied after the checkpoint are at least
-/// as many as it needs; resume drops the rest), and the lost-prefix marker. `false` when there
-/// is no checkpoint to park.
+/// Parks an unended point that has a checkpoint: `point.json` (if written), then the run's
+/// `run.toml`, checkpoint and rheology rows, in that order (rows copied after the checkpoint
+/// are at least as many as it needs; resume drops the rest), and the lost-prefix marker.
+/// `false` when there is no checkpoint to park.
 fn park(
     run: &suspension::folder::RunFolder,
     src: &Path,

@@ -164,7 +164,7 @@ pub struct CriticalFit {
     pub r2: f64,
     /// Weighted squared residuals of `ln η_r` per degree of freedom: about 1 where the law
     /// describes the points within their errors, far above where it does not (NaN without a
-    /// degree of freedom; 1 for unweighted fits, whose weights carry no errors).
+    /// degree of freedom; for an unweighted fit, the mean squared residual).
     pub chi2_per_dof: f64,
     /// Points used.
     pub points: usize,
