@@ -548,7 +548,17 @@ fn sweep_status(dir: &Path) -> Result<std::collections::BTreeMap<&'static str, u
                     study::slurm::failure_log(&sweep, p).display()
                 ),
                 PointStatus::Partial => partial_state(&sweep.run_folder(p)),
-                PointStatus::Jammed(m) => format!("{m} (eta_r infinite; no network)"),
+                PointStatus::Jammed(m) => {
+                    let analysed = sweep
+                        .point_dir(p)
+                        .join("network")
+                        .join(study::network::files::AVERAGES_JSON);
+                    if analysed.is_file() {
+                        format!("{m} (eta_r infinite; network of the frames before it)")
+                    } else {
+                        format!("{m} (eta_r infinite; no network)")
+                    }
+                }
                 other => format!("{other:?}").to_lowercase(),
             },
         };

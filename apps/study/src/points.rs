@@ -8,7 +8,8 @@ use crate::sweep::{PointStatus, StatePoint, Sweep, SweepSettings};
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// A point whose run shear-jammed: a result (η_r infinite), with no frames to average.
+/// A point whose run shear-jammed before any frame past the transient: a result (η_r
+/// infinite), with no frames to average.
 #[derive(Clone, Debug)]
 pub struct JammedPoint {
     /// Its sweep's settings.
@@ -19,7 +20,8 @@ pub struct JammedPoint {
     pub note: String,
 }
 
-/// Every jammed point of every sweep under `dir`.
+/// Every jammed point of every sweep under `dir` whose network was not analysed (no frame past
+/// the transient); the others are rows of [`points_csv`]'s `points`.
 pub fn jammed_points(dir: &Path) -> Vec<JammedPoint> {
     let mut out = Vec::new();
     for sd in find_sweeps(dir) {
@@ -27,7 +29,12 @@ pub fn jammed_points(dir: &Path) -> Vec<JammedPoint> {
             continue;
         };
         for p in &sweep.manifest.points {
-            if let PointStatus::Jammed(note) = sweep.status(p) {
+            let analysed = sweep
+                .point_dir(p)
+                .join("network")
+                .join(crate::network::files::AVERAGES_JSON)
+                .is_file();
+            if let (PointStatus::Jammed(note), false) = (sweep.status(p), analysed) {
                 out.push(JammedPoint {
                     settings: sweep.manifest.settings.clone(),
                     point: p.clone(),
@@ -131,11 +138,22 @@ fn finished_row(p: &PointData) -> String {
             graph_persistence::Boundary::Periodic,
             crate::network::Measure::Tau1PerN,
         );
+        let (outcome, eta, simulator) = match &p.jammed {
+            Some(note) => (
+                "jammed",
+                "inf".to_string(),
+                format!("{note}; network of the frames before it; {}", p.simulator),
+            ),
+            None => (
+                "finished",
+                num(rheo.and_then(|r| r.eta_r)),
+                p.simulator.clone(),
+            ),
+        };
         let _ = writeln!(
             s,
-            "{},finished,{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{outcome},{eta},{},{},{},{},{},{},{},{},{},{},{},{}",
             state_fields(&p.settings, &p.point),
-            num(rheo.and_then(|r| r.eta_r)),
             num(rheo.and_then(|r| r.eta_r_err)),
             num(ff.mean),
             num(ff.sem),
@@ -162,7 +180,7 @@ fn finished_row(p: &PointData) -> String {
                 )
                 .mean),
             p.point.seed,
-            text(&p.simulator),
+            text(&simulator),
         );
     }
     s.pop();

@@ -16,8 +16,9 @@
 //! ```
 //! A point with `done` is never redone; one with `sim.done` only reruns the network; one with a
 //! partial `sim/` is resumed by the simulator. A jammed point is a result (η_r infinite: the
-//! flow stopped under the imposed stress), not a failure: it has no steady state to analyse,
-//! so it gets no network and `summary.csv` gives it one row, `outcome` `jammed`.
+//! flow stopped under the imposed stress), not a failure: `summary.csv` gives it one row,
+//! `outcome` `jammed`. Its frames past the transient, before the jam, still get a network (the
+//! network at jamming); without such frames it gets none.
 
 use crate::network::Measure;
 use crate::network::{files, read_averages, run_network, NetworkOptions};
@@ -481,21 +482,28 @@ impl Sweep {
             crate::network::write_atomic(&m, sim.describe(&self.manifest.settings).as_bytes())
                 .map_err(io(&m))?;
         }
-        if let Ok(jammed) = std::fs::read_to_string(dir.join(JAMMED)) {
-            // No steady state past the transient to analyse: the outcome is the result.
-            let m = dir.join(DONE);
-            crate::network::write_atomic(
-                &m,
-                format!("{}: recorded, no network\n", jammed.trim()).as_bytes(),
-            )
-            .map_err(io(&m))?;
-            return Ok(PointOutcome::Jammed);
-        }
         let net_err = |message: String| SweepError::Network {
             index: point.index,
             name: name.clone(),
             message,
         };
+        if let Ok(jammed) = std::fs::read_to_string(dir.join(JAMMED)) {
+            // The outcome is the result: η_r is infinite. The frames past the transient before
+            // the jam are still the network at jamming (the paper measures τ1^J there).
+            let past_transient = suspension::folder::RunFolder::new(&run_dir).latest_strain()
+                >= self.manifest.settings.transient;
+            let note = if past_transient {
+                run_network(&run_dir, &dir.join("network"), &self.network_options(false))
+                    .map_err(|e| net_err(e.to_string()))?;
+                "network of the frames before it"
+            } else {
+                "recorded, no network"
+            };
+            let m = dir.join(DONE);
+            crate::network::write_atomic(&m, format!("{}: {note}\n", jammed.trim()).as_bytes())
+                .map_err(io(&m))?;
+            return Ok(PointOutcome::Jammed);
+        }
         run_network(&run_dir, &dir.join("network"), &self.network_options(false))
             .map_err(|e| net_err(e.to_string()))?;
         let m = dir.join(DONE);
@@ -693,7 +701,8 @@ pub enum PointOutcome {
     Resumed,
     /// Only the network step was (re)done.
     NetworkOnly,
-    /// Simulated (from scratch or resumed) and found jammed: recorded, no network.
+    /// Simulated (from scratch or resumed) and found jammed: recorded, with the network of its
+    /// frames before the jam where any lie past the transient.
     Jammed,
 }
 

@@ -121,7 +121,7 @@ fn extending_a_sweep_keeps_indices_and_refuses_other_settings() {
 }
 
 #[test]
-fn a_jammed_point_is_recorded_as_a_result_without_a_network() {
+fn a_jammed_point_is_a_result_with_the_network_of_its_frames_before_the_jam() {
     let dir = tempfile::tempdir().unwrap();
     let states = grid(&[2], &[0.78], &[1.0, 10.0], &[16]);
     let sweep = Sweep::create_or_extend(dir.path(), "test", settings(), &states).unwrap();
@@ -141,7 +141,14 @@ fn a_jammed_point_is_recorded_as_a_result_without_a_network() {
         PointStatus::Jammed("jammed at strain 0.15".into())
     );
     assert!(sweep.status(jam).is_complete());
-    assert!(!sweep.point_dir(jam).join("network").exists());
+    // Its one frame past the transient (strain 0.1; it jammed at 0.15) has a network.
+    assert!(sweep
+        .point_dir(jam)
+        .join("network")
+        .join(study::network::files::AVERAGES_JSON)
+        .is_file());
+    let done = std::fs::read_to_string(sweep.point_dir(jam).join("done")).unwrap();
+    assert!(done.contains("network of the frames before it"), "{done}");
     // summary.csv: the flowing point per convention, the jammed one in one row, η_r inf.
     let summary = std::fs::read_to_string(dir.path().join("summary.csv")).unwrap();
     let header: Vec<&str> = summary.lines().next().unwrap().split(',').collect();
@@ -163,15 +170,57 @@ fn a_jammed_point_is_recorded_as_a_result_without_a_network() {
         .iter()
         .filter(|r| r[0] == "0")
         .all(|r| r[col("outcome")] == "finished" && r[col("eta_r")] != "inf"));
-    // Nothing is left to run, and the report leaves the jammed point out, saying why.
+    // Nothing is left to run. The report has the jammed point's network, never an η_r, and
+    // says so; in points.csv it is a jammed row with η_r inf and its τ measured.
     let again = sweep.run_all(&sim, 1).unwrap();
     assert_eq!(again.already_done, 2);
     let (points, notes) = study::report::collect(dir.path()).unwrap();
-    assert_eq!(points.len(), 1);
+    assert_eq!(points.len(), 2);
+    let jammed = points.iter().find(|p| p.point.index == 1).unwrap();
+    assert_eq!(jammed.jammed.as_deref(), Some("jammed at strain 0.15"));
+    assert!(jammed
+        .averages
+        .rheology
+        .as_ref()
+        .is_none_or(|r| r.eta_r.is_none() && r.eta_r_err.is_none()));
     assert!(
-        notes.iter().any(|n| n.contains("jammed at strain 0.15")),
+        notes
+            .iter()
+            .any(|n| n.contains("jammed at strain 0.15") && n.contains("before the jam")),
         "{notes:?}"
     );
+    let table = study::points::points_csv(&points, &study::points::jammed_points(dir.path()));
+    let header: Vec<&str> = table.lines().next().unwrap().split(',').collect();
+    let row: Vec<&str> = table.lines().nth(2).unwrap().split(',').collect();
+    let at = |name: &str| row[header.iter().position(|h| *h == name).unwrap()];
+    assert_eq!(
+        (at("stress"), at("outcome"), at("eta_r")),
+        ("10", "jammed", "inf")
+    );
+    assert!(!at("tau0_per_n_periodic").is_empty(), "{table}");
+    assert_eq!(table.lines().count(), 1 + 2, "one row per point: {table}");
+
+    // Jammed before any frame past the transient: recorded, no network, out of the figures.
+    let early = tempfile::tempdir().unwrap();
+    let late = SweepSettings {
+        transient: 0.2,
+        ..settings()
+    };
+    let sweep = Sweep::create_or_extend(early.path(), "test", late, &states).unwrap();
+    sweep.run_all(&sim, 1).unwrap();
+    let jam = &sweep.manifest.points[1];
+    assert!(sweep.status(jam).is_complete());
+    assert!(!sweep.point_dir(jam).join("network").exists());
+    let (points, notes) = study::report::collect(early.path()).unwrap();
+    assert_eq!(points.len(), 1);
+    assert!(
+        notes
+            .iter()
+            .any(|n| n.contains("no frame past the transient")),
+        "{notes:?}"
+    );
+    let table = study::points::points_csv(&points, &study::points::jammed_points(early.path()));
+    assert_eq!(table.lines().count(), 1 + 2, "{table}");
 }
 
 #[test]

@@ -79,6 +79,9 @@ pub struct PointData {
     pub averages: Averages,
     /// The simulator's description (from the `sim.done` marker).
     pub simulator: String,
+    /// The run shear-jammed (its marker's text): no η_r, and the network averages are those
+    /// of the frames before the jam.
+    pub jammed: Option<String>,
 }
 
 impl PointData {
@@ -178,14 +181,24 @@ pub fn collect(dir: &Path) -> Result<(Vec<PointData>, Vec<String>), ReportError>
         let mut pending = 0usize;
         for p in &sweep.manifest.points {
             let pd = sweep.point_dir(p);
+            let mut jammed = None;
             match sweep.status(p) {
                 PointStatus::Done => {}
                 PointStatus::Jammed(m) => {
+                    if !pd.join("network").join(files::AVERAGES_JSON).is_file() {
+                        notes.push(format!(
+                            "point {} {m} (η_r infinite): no frame past the transient, left out \
+                             of the figures",
+                            pd.display()
+                        ));
+                        continue;
+                    }
                     notes.push(format!(
-                        "point {} {m} (η_r infinite): no steady state, left out of the figures",
+                        "point {} {m} (η_r infinite): its network, of the frames before the \
+                         jam, is in the figures; no η_r",
                         pd.display()
                     ));
-                    continue;
+                    jammed = Some(m);
                 }
                 PointStatus::Pending => {
                     pending += 1;
@@ -200,17 +213,28 @@ pub fn collect(dir: &Path) -> Result<(Vec<PointData>, Vec<String>), ReportError>
                 }
             }
             match read_averages(&pd.join("network").join(files::AVERAGES_JSON)) {
-                Ok(averages) => points.push(PointData {
-                    sweep: sd.clone(),
-                    settings: sweep.manifest.settings.clone(),
-                    point: p.clone(),
-                    simulator: std::fs::read_to_string(pd.join(crate::sweep::SIM_DONE))
-                        .unwrap_or_default()
-                        .trim()
-                        .to_string(),
-                    dir: pd,
-                    averages,
-                }),
+                Ok(mut averages) => {
+                    if jammed.is_some() {
+                        // The flow stopped: whatever the rows before the jam average to is
+                        // not this state's viscosity.
+                        if let Some(r) = averages.rheology.as_mut() {
+                            r.eta_r = None;
+                            r.eta_r_err = None;
+                        }
+                    }
+                    points.push(PointData {
+                        sweep: sd.clone(),
+                        settings: sweep.manifest.settings.clone(),
+                        point: p.clone(),
+                        simulator: std::fs::read_to_string(pd.join(crate::sweep::SIM_DONE))
+                            .unwrap_or_default()
+                            .trim()
+                            .to_string(),
+                        dir: pd,
+                        averages,
+                        jammed,
+                    })
+                }
                 Err(e) => notes.push(format!(
                     "point {}: {}",
                     pd.display(),
