@@ -549,11 +549,7 @@ fn sweep_status(dir: &Path) -> Result<std::collections::BTreeMap<&'static str, u
                 ),
                 PointStatus::Partial => partial_state(&sweep.run_folder(p)),
                 PointStatus::Jammed(m) => {
-                    let analysed = sweep
-                        .point_dir(p)
-                        .join("network")
-                        .join(study::network::files::AVERAGES_JSON);
-                    if analysed.is_file() {
+                    if sweep.has_network(p) {
                         format!("{m} (eta_r infinite; network of the frames before it)")
                     } else {
                         format!("{m} (eta_r infinite; no network)")

@@ -29,12 +29,7 @@ pub fn jammed_points(dir: &Path) -> Vec<JammedPoint> {
             continue;
         };
         for p in &sweep.manifest.points {
-            let analysed = sweep
-                .point_dir(p)
-                .join("network")
-                .join(crate::network::files::AVERAGES_JSON)
-                .is_file();
-            if let (PointStatus::Jammed(note), false) = (sweep.status(p), analysed) {
+            if let (PointStatus::Jammed(note), false) = (sweep.status(p), sweep.has_network(p)) {
                 out.push(JammedPoint {
                     settings: sweep.manifest.settings.clone(),
                     point: p.clone(),

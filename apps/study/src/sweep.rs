@@ -378,6 +378,15 @@ impl Sweep {
         }
     }
 
+    /// Whether the point's network was analysed (its averages written): every done point, and
+    /// a jammed one with frames past the transient.
+    pub fn has_network(&self, point: &StatePoint) -> bool {
+        self.point_dir(point)
+            .join("network")
+            .join(files::AVERAGES_JSON)
+            .is_file()
+    }
+
     /// Network options of the sweep's points.
     pub fn network_options(&self, progress: bool) -> NetworkOptions {
         NetworkOptions {

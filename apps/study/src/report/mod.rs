@@ -185,7 +185,7 @@ pub fn collect(dir: &Path) -> Result<(Vec<PointData>, Vec<String>), ReportError>
             match sweep.status(p) {
                 PointStatus::Done => {}
                 PointStatus::Jammed(m) => {
-                    if !pd.join("network").join(files::AVERAGES_JSON).is_file() {
+                    if !sweep.has_network(p) {
                         notes.push(format!(
                             "point {} {m} (η_r infinite): no frame past the transient, left out \
                              of the figures",
