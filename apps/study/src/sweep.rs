@@ -491,32 +491,34 @@ impl Sweep {
             crate::network::write_atomic(&m, sim.describe(&self.manifest.settings).as_bytes())
                 .map_err(io(&m))?;
         }
-        let net_err = |message: String| SweepError::Network {
-            index: point.index,
-            name: name.clone(),
-            message,
-        };
-        if let Ok(jammed) = std::fs::read_to_string(dir.join(JAMMED)) {
-            // The outcome is the result: η_r is infinite. The frames past the transient before
-            // the jam are still the network at jamming (the paper measures τ1^J there).
-            let past_transient = suspension::folder::RunFolder::new(&run_dir).latest_strain()
+        // A jammed run is a result (η_r infinite); its frames past the transient, before the
+        // jam, are still the network at jamming (the paper measures τ1^J there).
+        let jammed = std::fs::read_to_string(dir.join(JAMMED)).ok();
+        let analyse = jammed.is_none()
+            || suspension::folder::RunFolder::new(&run_dir).latest_strain()
                 >= self.manifest.settings.transient;
-            let note = if past_transient {
-                run_network(&run_dir, &dir.join("network"), &self.network_options(false))
-                    .map_err(|e| net_err(e.to_string()))?;
-                "network of the frames before it"
-            } else {
-                "recorded, no network"
-            };
-            let m = dir.join(DONE);
-            crate::network::write_atomic(&m, format!("{}: {note}\n", jammed.trim()).as_bytes())
-                .map_err(io(&m))?;
-            return Ok(PointOutcome::Jammed);
+        if analyse {
+            run_network(&run_dir, &dir.join("network"), &self.network_options(false)).map_err(
+                |e| SweepError::Network {
+                    index: point.index,
+                    name: name.clone(),
+                    message: e.to_string(),
+                },
+            )?;
         }
-        run_network(&run_dir, &dir.join("network"), &self.network_options(false))
-            .map_err(|e| net_err(e.to_string()))?;
+        let (done, outcome) = match jammed {
+            Some(j) => {
+                let note = if analyse {
+                    "network of the frames before it"
+                } else {
+                    "recorded, no network"
+                };
+                (format!("{}: {note}\n", j.trim()), PointOutcome::Jammed)
+            }
+            None => ("simulation and network complete\n".to_string(), outcome),
+        };
         let m = dir.join(DONE);
-        crate::network::write_atomic(&m, b"simulation and network complete\n").map_err(io(&m))?;
+        crate::network::write_atomic(&m, done.as_bytes()).map_err(io(&m))?;
         Ok(outcome)
     }
 
