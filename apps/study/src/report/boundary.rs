@@ -237,7 +237,7 @@ pub fn table_markdown(rows: &[BoundaryRow]) -> String {
     for r in rows {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} ({:.0}) |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} ({}) |",
             r.dim,
             r.phi,
             r.stress,
@@ -250,7 +250,11 @@ pub fn table_markdown(rows: &[BoundaryRow]) -> String {
             r.winding_rank.show_error(2),
             r.span_rank1.show_error(3),
             r.open_tau0.n,
-            r.periodic_tau1.effective_n()
+            // A series that never varies (no loops at all) has no error to count samples by.
+            match r.periodic_tau1.effective_n() {
+                e if e.is_finite() => format!("{e:.0}"),
+                _ => "–".to_string(),
+            }
         );
     }
     s
@@ -666,7 +670,14 @@ mod tests {
         let v = verdict(&rows);
         assert!(v.contains("falls significantly with N at 1 of 1"), "{v}");
         assert!(v.contains("0 of 2 (quantity, stress) cases drift"), "{v}");
-        assert!(table_markdown(&rows).contains("| 3 | 0.56 | 10 | 500 |"));
+        let md = table_markdown(&rows);
+        assert!(md.contains("| 3 | 0.56 | 10 | 500 |"), "{md}");
+        assert!(md.contains("| 100 (100) |"), "{md}");
+        // A state without loops: no error, hence no effective count, shown as a dash.
+        let mut flat = rows[0].clone();
+        flat.periodic_tau1 = st(0.0, 0.0, 100);
+        let md = table_markdown(&[flat]);
+        assert!(md.contains("| 100 (–) |") && !md.contains("NaN"), "{md}");
     }
 
     #[test]
