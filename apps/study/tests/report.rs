@@ -122,6 +122,56 @@ fn report_without_sizes_or_rheology_says_what_is_missing() {
     assert!(md.contains("## Missing figures"));
 }
 
+/// Figures 2b and 3 draw the paper's one-frame state (2D φ_A = 0.76, σ̃ = 10) when it ran,
+/// even where another group has more stresses; without it, the drawn group's largest stress.
+#[test]
+fn the_one_frame_figures_draw_the_papers_state_when_it_ran() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut states = grid(&[2], &[0.78], &[1.0, 3.0, 30.0], &[16]);
+    states.extend(grid(&[2], &[0.76], &[10.0], &[16]));
+    let sweep =
+        Sweep::create_or_extend(tmp.path(), "t", drag_settings(0.2, 0.0, 4), &states).unwrap();
+    sweep.run_all(&SyntheticSimulator::default(), 2).unwrap();
+    let rep = make_report(tmp.path()).unwrap();
+    let caption = |n: &str| {
+        rep.figures
+            .iter()
+            .find(|f| f.number == n)
+            .unwrap_or_else(|| panic!("figure {n} missing: {:?}", rep.missing))
+            .caption
+            .clone()
+    };
+    let filtration = caption("2b");
+    assert!(
+        filtration.contains("2D φ_A = 0.76, N = 16, σ̃ = 10,")
+            && filtration.contains("the paper's state of its filtration figure"),
+        "{filtration}"
+    );
+    // The network snapshots still show the group with the most stresses.
+    assert!(caption("2a").contains("φ_A = 0.78"), "{}", caption("2a"));
+
+    let other = tempfile::tempdir().unwrap();
+    let sweep = Sweep::create_or_extend(
+        other.path(),
+        "t",
+        drag_settings(0.2, 0.0, 4),
+        &grid(&[2], &[0.78], &[1.0, 30.0], &[16]),
+    )
+    .unwrap();
+    sweep.run_all(&SyntheticSimulator::default(), 2).unwrap();
+    let rep = make_report(other.path()).unwrap();
+    let filtration = &rep
+        .figures
+        .iter()
+        .find(|f| f.number == "2b")
+        .unwrap()
+        .caption;
+    assert!(
+        filtration.contains("σ̃ = 30,") && filtration.contains("has no frames here"),
+        "{filtration}"
+    );
+}
+
 /// With the paper's jamming state among the points (3D φ = 0.57, σ̃ = 100), figure 7 also fits
 /// the law with τ1^J/N fixed at the value measured there, per convention.
 #[test]

@@ -229,9 +229,8 @@ pub(super) fn fig2_3_network(points: &[PointData], out: &Path) -> anyhow::Result
         },
     };
     saved(&fig, out, "fig2a_networks")?;
-    // The filtration of one frame: the largest stress of the group.
-    let p = group[group.len() - 1];
-    let frame = crate::source::last_frame(&p.run_dir())?;
+    let (p, frame) = one_frame_state(points, &group)?;
+    let frame_key = (p.point.dim, OrderedFloat(p.point.phi), p.n());
     let fmax = frame
         .interactions
         .iter()
@@ -251,7 +250,7 @@ pub(super) fn fig2_3_network(points: &[PointData], out: &Path) -> anyhow::Result
     let fig = NetworkFigure {
         title: format!(
             "Filtration of the frictional network, {}, σ̃ = {}, γ = {:.2}",
-            group_label(&key),
+            group_label(&frame_key),
             p.stress(),
             frame.strain
         ),
@@ -289,12 +288,18 @@ pub(super) fn fig2_3_network(points: &[PointData], out: &Path) -> anyhow::Result
             "2b",
             "fig2b_filtration",
             format!(
-                "Superlevel filtration of one frame (σ̃ = {}, strain {:.2}): frictional contacts with F ≥ t \
-                 for t = {}; the largest F in this frame is {:.2} (the paper's frame reaches 6, so its \
-                 thresholds 4, 3, 2, 1.6, 1.3, 1, 0.5, 0 are scaled to this frame's largest force when \
-                 it is below 4).",
+                "Superlevel filtration of one frame ({}, σ̃ = {}, strain {:.2}{}): frictional contacts \
+                 with F ≥ t for t = {}; the largest F in this frame is {:.2} (the paper's frame reaches \
+                 6, so its thresholds 4, 3, 2, 1.6, 1.3, 1, 0.5, 0 are scaled to this frame's largest \
+                 force when it is below 4).",
+                group_label(&frame_key),
                 p.stress(),
                 frame.strain,
+                if is_paper_frame_state(p) {
+                    "; the paper's state of its filtration figure"
+                } else {
+                    "; the paper's state, 2D φ_A = 0.76 at σ̃ = 10, has no frames here"
+                },
                 thresholds
                     .iter()
                     .map(|t| format!("{t}"))
@@ -304,8 +309,32 @@ pub(super) fn fig2_3_network(points: &[PointData], out: &Path) -> anyhow::Result
             ),
         ),
     ];
-    entries.extend(fig3_one_frame(&frame, p, &key, &thresholds, out)?);
+    entries.extend(fig3_one_frame(&frame, p, &frame_key, &thresholds, out)?);
     Ok(entries)
+}
+
+/// The paper's one-frame state (its filtration, Betti-number and diagram figures): 2D
+/// φ_A = 0.76 at σ̃ = 10 on its force scale.
+const PAPER_FRAME_STATE: (usize, f64, f64) = (2, 0.76, 10.0);
+
+fn is_paper_frame_state(p: &PointData) -> bool {
+    let (dim, phi, stress) = PAPER_FRAME_STATE;
+    p.point.dim == dim && (p.point.phi - phi).abs() < 1e-9 && (p.stress() - stress).abs() < 1e-6
+}
+
+/// The point and frame of figures 2b and 3: the last frame of the paper's state where the
+/// campaign has it with its frames, else that of the drawn group's largest stress.
+fn one_frame_state<'a>(
+    points: &'a [PointData],
+    group: &[&'a PointData],
+) -> anyhow::Result<(&'a PointData, Frame)> {
+    if let Some(p) = points.iter().find(|p| is_paper_frame_state(p)) {
+        if let Ok(f) = crate::source::last_frame(&p.run_dir()) {
+            return Ok((p, f));
+        }
+    }
+    let p = group[group.len() - 1];
+    Ok((p, crate::source::last_frame(&p.run_dir())?))
 }
 
 fn fig3_one_frame(
