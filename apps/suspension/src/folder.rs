@@ -99,6 +99,34 @@ impl RunFolder {
             .unwrap_or(0.0)
     }
 
+    /// Wall seconds per unit strain lately: the median interval between the last few
+    /// consecutive chunks of frames (their files' modification times; an interval across a
+    /// pause or a resume is outvoted), over the strain a chunk holds. `None` with fewer than
+    /// three chunks, or without chunked frames (LF_DEM text).
+    pub fn recent_pace(&self) -> Option<f64> {
+        let config = self.config().ok()?;
+        let per_chunk = config.frames_per_chunk as f64 * config.frame_every;
+        let dir = self.frames_dir();
+        let chunks = frames_io::list_chunks(&dir).ok()?;
+        let last: Vec<usize> = chunks.iter().rev().take(5).rev().copied().collect();
+        let time = |k: usize| {
+            std::fs::metadata(frames_io::chunk_path(&dir, frames_io::PARTICLES_TABLE, k))
+                .and_then(|m| m.modified())
+                .ok()
+        };
+        let mut intervals: Vec<f64> = last
+            .windows(2)
+            .filter(|w| w[1] == w[0] + 1)
+            .filter_map(|w| time(w[1])?.duration_since(time(w[0])?).ok())
+            .map(|d| d.as_secs_f64())
+            .collect();
+        if intervals.len() < 2 || per_chunk <= 0.0 {
+            return None;
+        }
+        intervals.sort_by(f64::total_cmp);
+        Some(intervals[intervals.len() / 2] / per_chunk)
+    }
+
     /// The frames, one chunk at a time, in strain order.
     pub fn frame_chunks(&self) -> Result<RunChunks, SimError> {
         frames_io::read_run_chunks(&self.frames_dir()).map_err(run::frames_err)
@@ -177,5 +205,32 @@ mod tests {
             .unwrap();
         assert_eq!((again.particles, again.steps), (20, first.steps));
         assert_eq!(std::fs::read(folder.checkpoint()).unwrap(), before);
+    }
+
+    #[test]
+    fn the_pace_is_the_median_chunk_interval_per_strain() {
+        let tmp = tempfile::tempdir().unwrap();
+        let folder = RunFolder::new(tmp.path().join("run"));
+        assert_eq!(folder.recent_pace(), None, "nothing written yet");
+        let long = Config {
+            strain: 0.08,
+            ..scene()
+        };
+        folder.run_or_resume(&long, &RunOptions::default()).unwrap();
+        // Frames 0 … 0.08, two a chunk: five chunks of 0.02 strain. One interval is a pause.
+        let base = std::time::SystemTime::UNIX_EPOCH + std::time::Duration::from_secs(1 << 30);
+        let chunks = frames_io::list_chunks(&folder.frames_dir()).unwrap();
+        assert_eq!(chunks, vec![0, 1, 2, 3, 4]);
+        for (k, at) in chunks.iter().zip([0, 30, 60, 2000, 2030]) {
+            let path = frames_io::chunk_path(&folder.frames_dir(), frames_io::PARTICLES_TABLE, *k);
+            std::fs::File::options()
+                .write(true)
+                .open(path)
+                .unwrap()
+                .set_modified(base + std::time::Duration::from_secs(at))
+                .unwrap();
+        }
+        let pace = folder.recent_pace().unwrap();
+        assert!((pace - 30.0 / 0.02).abs() < 1e-6, "{pace}");
     }
 }
