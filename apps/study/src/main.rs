@@ -537,7 +537,10 @@ fn sweep_status(dir: &Path) -> Result<std::collections::BTreeMap<&'static str, u
         // Queued or running as a Slurm task (from the point's markers), else the folder's state.
         let text = match (text, holder) {
             (Some(t), _) => t,
-            (None, Some(h)) => format!("running ({h}, {})", progress(&sweep.run_folder(p))),
+            (None, Some(h)) => format!(
+                "running ({h}, {})",
+                study::sweep::progress(&sweep.run_folder(p))
+            ),
             (None, None) => match status {
                 PointStatus::Failed(m) => format!(
                     "failed: {} (log: {})",
@@ -558,33 +561,6 @@ fn sweep_status(dir: &Path) -> Result<std::collections::BTreeMap<&'static str, u
         println!("{:4} {:40} {}", p.index, p.dir_name(), text);
     }
     Ok(counts)
-}
-
-/// How far a running point has got, and at its recent pace how long the rest of its strain
-/// will take (its network afterwards not counted).
-fn progress(run: &suspension::folder::RunFolder) -> String {
-    let strain = run.latest_strain();
-    let Some(end) = run.config().ok().map(|c| c.strain) else {
-        return format!("strain {strain:.2}");
-    };
-    match run.recent_pace() {
-        Some(pace) if strain < end => format!(
-            "strain {strain:.2} of {end}, about {} left",
-            human_duration(pace * (end - strain))
-        ),
-        _ => format!("strain {strain:.2} of {end}"),
-    }
-}
-
-/// Seconds as "40 s", "12 min", "3.5 h".
-fn human_duration(seconds: f64) -> String {
-    if seconds < 90.0 {
-        format!("{seconds:.0} s")
-    } else if seconds < 5400.0 {
-        format!("{:.0} min", seconds / 60.0)
-    } else {
-        format!("{:.1} h", seconds / 3600.0)
-    }
 }
 
 /// A started point that is not running: where it resumes (its last checkpoint), and whether it

@@ -431,8 +431,8 @@ pub fn status_text(sweep: &Sweep, point: &StatePoint, live: Option<&[String]>) -
             Some(format!("pending (Slurm task {job}){retry}"))
         }
         TaskState::Running { job, host, since } => Some(format!(
-            "running (Slurm task {job} on {host} since {since}, strain {:.2})",
-            sweep.run_folder(point).latest_strain()
+            "running (Slurm task {job} on {host} since {since}, {})",
+            crate::sweep::progress(&sweep.run_folder(point))
         )),
     }
 }

@@ -109,6 +109,33 @@ pub struct SweepSettings {
     pub integrator: suspension::Integrator,
 }
 
+/// How far a running point has got, and at its recent pace how long the rest of its strain
+/// will take (its network afterwards not counted).
+pub fn progress(run: &suspension::folder::RunFolder) -> String {
+    let strain = run.latest_strain();
+    let Some(end) = run.config().ok().map(|c| c.strain) else {
+        return format!("strain {strain:.2}");
+    };
+    match run.recent_pace() {
+        Some(pace) if strain < end => format!(
+            "strain {strain:.2} of {end}, about {} left",
+            human_duration(pace * (end - strain))
+        ),
+        _ => format!("strain {strain:.2} of {end}"),
+    }
+}
+
+/// Seconds as "40 s", "12 min", "3.5 h".
+fn human_duration(seconds: f64) -> String {
+    if seconds < 90.0 {
+        format!("{seconds:.0} s")
+    } else if seconds < 5400.0 {
+        format!("{:.0} min", seconds / 60.0)
+    } else {
+        format!("{:.1} h", seconds / 3600.0)
+    }
+}
+
 fn is_euler(integrator: &suspension::Integrator) -> bool {
     *integrator == suspension::Integrator::Euler
 }
