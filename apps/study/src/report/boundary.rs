@@ -484,75 +484,110 @@ pub fn boundary_rows(points: &[PointData]) -> Vec<BoundaryRow> {
     rows
 }
 
-/// Figure 9 from boundary rows (also used by `study boundary`).
+/// The boundary figure: τ0/N and τ1/N against N^(−1/d) (N → ∞ at the left edge) at each
+/// σ̃ measured at two or more sizes, with each convention's fit `a + b·N^(−1/d)` drawn out to
+/// its limit `a` (the marker at N^(−1/d) = 0, ± its error), and the winding loops per
+/// component; stresses seen at one size only are in the table, not here.
 pub fn boundary_figure(rows: &[BoundaryRow], out: &Path, stem: &str) -> anyhow::Result<()> {
-    let mut ns: Vec<usize> = rows.iter().map(|r| r.particles).collect();
-    ns.sort();
-    ns.dedup();
     let mut stresses: Vec<f64> = rows.iter().map(|r| r.stress).collect();
     stresses.sort_by(f64::total_cmp);
     stresses.dedup();
-    let series_vs_n = |pick: fn(&BoundaryRow) -> Stat, dashed: bool, tag: &str| -> Vec<Series> {
-        stresses
-            .iter()
-            .enumerate()
-            .map(|(c, &s)| {
-                let at: Vec<&BoundaryRow> = rows.iter().filter(|r| r.stress == s).collect();
-                Series {
-                    label: format!("σ̃ = {s} ({tag})"),
-                    points: at
-                        .iter()
-                        .map(|r| (r.particles as f64, pick(r).m()))
-                        .collect(),
-                    y_err: Some(at.iter().map(|r| pick(r).e()).collect()),
+    stresses.retain(|&s| rows.iter().filter(|r| r.stress == s).count() >= 2);
+    let x = |r: &BoundaryRow| (r.particles as f64).powf(-1.0 / r.dim as f64);
+    let x_max = rows.iter().map(x).fold(0.0, f64::max) * 1.08;
+    let fits = size_fits(rows);
+    let series = |quantity: &str, pick: fn(&BoundaryRow) -> Stat, boundary: &str| {
+        let mut out = Vec::new();
+        for (c, &s) in stresses.iter().enumerate() {
+            let at: Vec<&BoundaryRow> = rows.iter().filter(|r| r.stress == s).collect();
+            let dashed = boundary == "open";
+            out.push(Series {
+                label: format!("σ̃ = {s} ({boundary})"),
+                points: at.iter().map(|r| (x(r), pick(r).m())).collect(),
+                y_err: Some(at.iter().map(|r| pick(r).e()).collect()),
+                color: c,
+                line: false,
+                markers: true,
+                dashed,
+            });
+            let fit = fits
+                .iter()
+                .find(|f| f.quantity == quantity && f.boundary == boundary && f.stress == s);
+            if let Some(f) = fit {
+                let (a, b) = (f.limit.0, f.slope.0);
+                out.push(Series {
+                    label: String::new(),
+                    points: vec![(0.0, a), (x_max, a + b * x_max)],
                     color: c,
                     line: true,
-                    markers: true,
                     dashed,
-                }
-            })
-            .collect()
+                    ..Default::default()
+                });
+                out.push(Series {
+                    label: String::new(),
+                    points: vec![(0.0, a)],
+                    y_err: Some(vec![f.limit.1]),
+                    color: c,
+                    markers: true,
+                    ..Default::default()
+                });
+            }
+        }
+        out
     };
-    let mut c0 = series_vs_n(|r| r.open_tau0, true, "open");
-    c0.extend(series_vs_n(|r| r.periodic_tau0, false, "periodic"));
-    let mut c1 = series_vs_n(|r| r.open_tau1, true, "open");
-    c1.extend(series_vs_n(|r| r.periodic_tau1, false, "periodic"));
-    let wind = series_vs_n(|r| r.winding_per_component, false, "periodic");
+    let mut c0 = series("tau0/N", |r| r.open_tau0, "open");
+    c0.extend(series("tau0/N", |r| r.periodic_tau0, "periodic"));
+    let mut c1 = series("tau1/N", |r| r.open_tau1, "open");
+    c1.extend(series("tau1/N", |r| r.periodic_tau1, "periodic"));
+    let wind: Vec<Series> = stresses
+        .iter()
+        .enumerate()
+        .map(|(c, &s)| {
+            let at: Vec<&BoundaryRow> = rows.iter().filter(|r| r.stress == s).collect();
+            Series {
+                label: format!("σ̃ = {s}"),
+                points: at
+                    .iter()
+                    .map(|r| (x(r), r.winding_per_component.m()))
+                    .collect(),
+                y_err: Some(at.iter().map(|r| r.winding_per_component.e()).collect()),
+                color: c,
+                line: true,
+                markers: true,
+                dashed: false,
+            }
+        })
+        .collect();
     let head = rows.first().map_or(String::new(), |r| {
         let sym = if r.dim == 2 { "φ_A" } else { "φ" };
         format!("{}D, {sym} = {}", r.dim, r.phi)
     });
+    let d = rows.first().map_or(3, |r| r.dim);
+    let x_label = format!("N^(−1/{d})  (N → ∞ at 0)");
+    let chart = |title: &str, y_label: &str, series: Vec<Series>| Chart {
+        title: title.into(),
+        x_label: x_label.clone(),
+        y_label: y_label.into(),
+        series,
+        x_range: Some((-0.03 * x_max, x_max)),
+        empty_note: "no stress at two sizes yet".into(),
+        ..Default::default()
+    };
     let fig = Panels {
         title: format!(
-            "Boundary study, {head}: open convention (dashed) vs periodic quotient (solid)"
+            "Boundary study, {head}: open convention (dashed fits) vs periodic quotient (solid), \
+             extrapolated to N → ∞"
         ),
         grid: (1, 3),
         panel_size: (640, 560),
         charts: vec![
-            Chart {
-                title: "τ0/N vs N".into(),
-                x_label: "particles N".into(),
-                y_label: "τ0/N (mean ± standard error)".into(),
-                log_x: true,
-                series: c0,
-                ..Default::default()
-            },
-            Chart {
-                title: "τ1/N vs N".into(),
-                x_label: "particles N".into(),
-                y_label: "τ1/N (mean ± standard error)".into(),
-                log_x: true,
-                series: c1,
-                ..Default::default()
-            },
-            Chart {
-                title: "Winding loops per component".into(),
-                x_label: "particles N".into(),
-                y_label: "winding loops / components at F = 0".into(),
-                log_x: true,
-                series: wind,
-                ..Default::default()
-            },
+            chart("τ0/N", "τ0/N (mean ± standard error)", c0),
+            chart("τ1/N", "τ1/N (mean ± standard error)", c1),
+            chart(
+                "Winding loops per component (periodic)",
+                "winding loops / components at F = 0",
+                wind,
+            ),
         ],
     };
     saved(&fig, out, stem)
@@ -588,10 +623,12 @@ pub(super) fn fig9_boundary(points: &[PointData], out: &Path) -> anyhow::Result<
             "9",
             &stem,
             format!(
-                "Boundary study ({d}D, φ = {phi}): τ0/N, τ1/N and the winding loops per component against N \
-                 for each σ̃, open (dashed) vs periodic (solid), mean ± standard error over frames after the \
-                 transient (block averaging: frames are correlated); table in {stem}.csv and below, the \
-                 fits a + b·N^(−1/d) in {stem}_fits.csv.\n\n{}\n{}",
+                "Boundary study ({d}D, φ = {phi}): τ0/N, τ1/N and the winding loops per component against \
+                 N^(−1/d) for each σ̃ measured at two or more sizes, open (dashed fit) vs periodic (solid \
+                 fit), mean ± standard error over frames after the transient (block averaging: frames are \
+                 correlated); each line is the weighted fit a + b·N^(−1/d), drawn to its limit a at \
+                 N^(−1/d) = 0 (the infinite system, marker ± its error). Table in {stem}.csv and below, \
+                 the fits in {stem}_fits.csv.\n\n{}\n{}",
                 table_markdown(rs),
                 verdict(rs)
             ),
