@@ -199,6 +199,14 @@ fn a_jammed_point_is_a_result_with_the_network_of_its_frames_before_the_jam() {
     );
     assert!(!at("tau0_per_n_periodic").is_empty(), "{table}");
     assert_eq!(table.lines().count(), 1 + 2, "one row per point: {table}");
+    // The flow curve marks where it jammed rather than ending silently at its last point.
+    let rep = study::report::make_report(dir.path()).unwrap();
+    let flow = rep.figures.iter().find(|f| f.number == "1").unwrap();
+    assert!(
+        flow.caption.contains("The 1 shear-jammed point(s)"),
+        "{}",
+        flow.caption
+    );
 
     // Jammed before any frame past the transient: recorded, no network, out of the figures.
     let early = tempfile::tempdir().unwrap();

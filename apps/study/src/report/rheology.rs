@@ -64,6 +64,33 @@ pub(super) fn fig1_flow_curves(
     if used.is_empty() {
         anyhow::bail!("no point has a rheology series (rheology.csv / data_*)");
     }
+    // Shear-jammed points have no finite η_r: drawn on the stress panel at twice the largest
+    // measured one, marked as such, so that a flow curve's end is not mistaken for its last point.
+    let top = 2.0
+        * stress
+            .iter()
+            .flat_map(|s| s.points.iter().map(|p| p.1))
+            .filter(|y| y.is_finite())
+            .fold(0.0, f64::max);
+    let mut jammed = 0;
+    for (c, (k, v)) in gs.iter().enumerate() {
+        let at: Vec<f64> = v
+            .iter()
+            .filter(|p| p.jammed.is_some())
+            .map(|p| p.stress())
+            .collect();
+        if at.is_empty() || !(top > 0.0) {
+            continue;
+        }
+        jammed += at.len();
+        stress.push(Series {
+            label: format!("{}: shear-jammed (η_r = ∞)", group_label(k)),
+            points: at.iter().map(|&x| (x, top)).collect(),
+            color: c,
+            markers: true,
+            ..Default::default()
+        });
+    }
     let fig = Panels {
         title: "Flow curves: relative viscosity η_r (stress-controlled: the time average σ̃ Δt/Δγ)"
             .into(),
@@ -98,7 +125,15 @@ pub(super) fn fig1_flow_curves(
             "Flow curves: η_r, the time average σ̃ Δt/Δγ = σ̃⟨1/γ̇⟩ over the frames past the \
              transient, against the time-averaged shear rate σ̃/η_r (left) and the imposed stress \
              (right), one curve per (dimension, φ, N); error bars: standard error of η_r from block \
-             averaging over the correlated frames. {}",
+             averaging over the correlated frames.{} {}",
+            if jammed > 0 {
+                format!(
+                    " The {jammed} shear-jammed point(s) (η_r infinite: the flow stopped under the \
+                     imposed stress) are drawn on the right at twice the largest measured η_r."
+                )
+            } else {
+                String::new()
+            },
             provenance(&used)
         ),
     )])
