@@ -79,7 +79,7 @@ pub(super) fn fig1_flow_curves(
             .filter(|p| p.jammed.is_some())
             .map(|p| p.stress())
             .collect();
-        if at.is_empty() || !(top > 0.0) {
+        if at.is_empty() || top <= 0.0 {
             continue;
         }
         jammed += at.len();
