@@ -26,6 +26,37 @@ pub enum BoxError {
     BadOffset(f64),
 }
 
+/// 2⁵²: every float at least this large in magnitude is an integer.
+const INTEGRAL_FROM: f64 = 4_503_599_627_370_496.0;
+
+/// `x.round()` (half away from zero), bit for bit, without the libm call `f64::round`
+/// compiles to on baseline x86-64 (no SSE4.1 rounding instruction). `minimum_image` runs for
+/// every listed pair at every evaluation of a simulation, where that call was 5 % of a step.
+#[inline]
+fn round(x: f64) -> f64 {
+    if !(x.abs() < INTEGRAL_FROM) {
+        return x; // integral already, infinite or NaN
+    }
+    let t = (x as i64) as f64; // truncated toward zero, exactly
+    let r = if (x - t).abs() >= 0.5 {
+        t + x.signum()
+    } else {
+        t
+    };
+    r.copysign(x)
+}
+
+/// `x.floor()`, bit for bit, without the libm call (as [`round`]).
+#[inline]
+fn floor(x: f64) -> f64 {
+    if !(x.abs() < INTEGRAL_FROM) {
+        return x;
+    }
+    let t = (x as i64) as f64;
+    let r = if x < t { t - 1.0 } else { t };
+    r.copysign(x)
+}
+
 /// A 2D or 3D periodic box, possibly sheared (Lees–Edwards: images across the y boundary are
 /// displaced along x by `shear_offset`).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -120,14 +151,14 @@ impl PeriodicBox {
     pub fn wrap(&self, x: [f64; 3]) -> ([f64; 3], [i32; 3]) {
         let [lx, ly, lz] = self.lengths;
         let mut p = x;
-        let sy = (p[1] / ly).floor();
+        let sy = floor(p[1] / ly);
         p[1] -= sy * ly;
         p[0] -= sy * self.shear_offset;
-        let sx = (p[0] / lx).floor();
+        let sx = floor(p[0] / lx);
         p[0] -= sx * lx;
         let mut sz = 0.0;
         if self.dim == 3 {
-            sz = (p[2] / lz).floor();
+            sz = floor(p[2] / lz);
             p[2] -= sz * lz;
         }
         // Round-off can land exactly on the upper face; keep the half-open interval.
@@ -151,17 +182,17 @@ impl PeriodicBox {
         let [lx, ly, lz] = self.lengths;
         let d = [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]];
         let (dz, sz) = if self.dim == 3 {
-            let s = -(d[2] / lz).round();
+            let s = -round(d[2] / lz);
             (d[2] + s * lz, s as i32)
         } else {
             (0.0, 0)
         };
         let best_x = |sy: f64| {
             let x = d[0] + sy * self.shear_offset;
-            let sx = -(x / lx).round();
+            let sx = -round(x / lx);
             (x + sx * lx, sx)
         };
-        let sy0 = -(d[1] / ly).round();
+        let sy0 = -round(d[1] / ly);
         let (x0, sx0) = best_x(sy0);
         let y0 = d[1] + sy0 * ly;
         let mut best = ([x0, y0, dz], [sx0 as i32, sy0 as i32, sz]);
@@ -188,5 +219,58 @@ impl PeriodicBox {
             }
         }
         best
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{floor, round};
+    use proptest::prelude::*;
+
+    fn same(a: f64, b: f64) -> bool {
+        a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+    }
+
+    #[test]
+    fn rounding_equals_the_standard_library_at_the_edges() {
+        let edges = [
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            -1.5,
+            2.5,
+            -2.5,
+            0.49999999999999994,
+            -0.49999999999999994,
+            1e-300,
+            -1e-300,
+            4503599627370495.5,
+            -4503599627370495.5,
+            4503599627370496.0,
+            9007199254740993.0,
+            1e300,
+            -1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+        ];
+        for x in edges {
+            assert!(same(round(x), x.round()), "round({x:e}) = {:e}", round(x));
+            assert!(same(floor(x), x.floor()), "floor({x:e}) = {:e}", floor(x));
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn rounding_equals_the_standard_library(bits in any::<u64>(), small in -1e6f64..1e6) {
+            for x in [f64::from_bits(bits), small, small.fract()] {
+                prop_assert!(same(round(x), x.round()), "round({x:e})");
+                prop_assert!(same(floor(x), x.floor()), "floor({x:e})");
+            }
+        }
     }
 }
