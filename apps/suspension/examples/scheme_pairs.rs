@@ -17,6 +17,8 @@
 //!   scheme, against the same reference as `schemes`.
 //! - `halving`: the midpoint default against midpoint at a quarter of its step, where the
 //!   explicit reference is too expensive (σ̃ ≥ 50 in 3D).
+//! - `cg`: where the conjugate-gradient solves stop (`cg_tolerance` 10⁻¹⁰ … 10⁻³) against the
+//!   10⁻¹² of earlier runs.
 //! - `stiffness`: k_n halved and doubled against the default. A new stiffness starts from the
 //!   default's overlaps, far from its own, so give it a `SETTLE` to relax (0.1 strain leaves
 //!   part of the relaxation in the window, 0.3 less; the pairing weakens as it grows).
@@ -216,6 +218,43 @@ const HALVING: [Row; 4] = [
     },
 ];
 
+/// Where the conjugate-gradient solves stop (3D's `sparsified` solve): the reference stops at
+/// a relative residual of 10⁻¹², whose runs equal the direct solve's to a summary's digits.
+const CG: [Row; 8] = [
+    Row {
+        name: "cg_tolerance 1e-12",
+        apply: |c| c.cg_tolerance = 1e-12,
+    },
+    Row {
+        name: "cg_tolerance 1e-10",
+        apply: |c| c.cg_tolerance = 1e-10,
+    },
+    Row {
+        name: "cg_tolerance 1e-8",
+        apply: |c| c.cg_tolerance = 1e-8,
+    },
+    Row {
+        name: "cg_tolerance 1e-7",
+        apply: |c| c.cg_tolerance = 1e-7,
+    },
+    Row {
+        name: "cg_tolerance 1e-6",
+        apply: |c| c.cg_tolerance = 1e-6,
+    },
+    Row {
+        name: "cg_tolerance 1e-5",
+        apply: |c| c.cg_tolerance = 1e-5,
+    },
+    Row {
+        name: "cg_tolerance 1e-4",
+        apply: |c| c.cg_tolerance = 1e-4,
+    },
+    Row {
+        name: "cg_tolerance 1e-3",
+        apply: |c| c.cg_tolerance = 1e-3,
+    },
+];
+
 const STIFFNESS: [Row; 3] = [
     Row {
         name: "k_n default",
@@ -247,7 +286,7 @@ struct Window {
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let usage =
-        "usage: scheme_pairs schemes|stiffness|tolerance|integrators|halving DIM N PHI STRESS \
+        "usage: scheme_pairs schemes|stiffness|tolerance|integrators|halving|cg DIM N PHI STRESS \
                  [WINDOWS] [WINDOW] [SPACING] [TRANSIENT] [SEED] [SETTLE]";
     let rows: &[Row] = match args.first().map(String::as_str) {
         Some("schemes") if args.len() >= 5 => &SCHEMES,
@@ -255,6 +294,7 @@ fn main() {
         Some("tolerance") if args.len() >= 5 => &TOLERANCES,
         Some("integrators") if args.len() >= 5 => &INTEGRATORS,
         Some("halving") if args.len() >= 5 => &HALVING,
+        Some("cg") if args.len() >= 5 => &CG,
         _ => {
             eprintln!("{usage}");
             std::process::exit(2);
@@ -379,17 +419,28 @@ fn compare<S: Space>(config: &Config, rows: &[Row], plan: &Plan) {
             0.5 * (sorted[k - 1] + sorted[k])
         };
         println!(
-            "{} | {:.1} | {:.3} | {:.0} | {:.0} | {:.1} | {:+.2} % ± {:.2} % | {:+.2} %",
+            "{} | {:.1} | {:.3} | {:.0} | {:.0} | {:.1} | {} % ± {} % | {} %",
             row.name,
             mean(&|m| m.viscosity),
             mean(&|m| m.frictional),
             mean(&|m| m.steps as f64) / plan.window,
             mean(&|m| m.evaluations as f64) / plan.window,
             mean(&|m| m.seconds) / plan.window,
-            100.0 * dm,
-            100.0 * se,
-            100.0 * median
+            percent(dm),
+            percent(se),
+            percent(median)
         );
+    }
+}
+
+/// A relative difference in percent, to two decimals, or to two digits where it is smaller
+/// (settings that differ by round-off, such as the CG stopping rule, would all read 0.00).
+fn percent(x: f64) -> String {
+    let p = 100.0 * x;
+    if p == 0.0 || p.abs() >= 0.01 {
+        format!("{p:+.2}")
+    } else {
+        format!("{p:+.1e}")
     }
 }
 

@@ -2,7 +2,8 @@
 //! pair coefficients, assembly + factorisation, solves, the rest), after a warm-up.
 //!
 //! `cargo run --release -p suspension --example step_cost -- DIM N PHI STRESS FIDELITY [SOLVER]
-//! [WARM_STEPS] [STEPS] [INTEGRATOR]`, e.g. `... -- 2 500 0.78 10 full cholesky 2000 2000 heun`.
+//! [WARM_STEPS] [STEPS] [INTEGRATOR] [CG_TOLERANCE]`, e.g. `... -- 2 500 0.78 10 full cholesky 2000
+//! 2000 heun`.
 
 use std::time::Instant;
 use suspension::space::Space;
@@ -105,6 +106,9 @@ fn main() {
         solver: SolverMethod::parse(&get(5, "cholesky")).expect("SOLVER: cholesky|lagged|pcg"),
         integrator: clap::ValueEnum::from_str(&get(8, "euler"), true)
             .expect("INTEGRATOR: euler|heun|midpoint"),
+        cg_tolerance: get(9, &suspension::DEFAULT_CG_TOLERANCE.to_string())
+            .parse()
+            .expect("CG_TOLERANCE"),
         seed: 3,
         ..Config::default()
     };

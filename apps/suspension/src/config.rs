@@ -179,6 +179,10 @@ pub struct Config {
     /// preconditioner while it pays) or `pcg` (block-Jacobi conjugate gradients). The drag level always uses its
     /// diagonal-preconditioned CG.
     pub solver: SolverMethod,
+    /// Where the conjugate-gradient solves (`sparsified`, `lagged`, `pcg`) stop: the residual
+    /// `|b − R x|` at most this fraction of `|b|` (default [`DEFAULT_CG_TOLERANCE`]).
+    /// `cholesky` solves exactly and ignores it.
+    pub cg_tolerance: f64,
     /// Frame output format.
     pub format: FrameFormat,
     /// Friction coefficient μ.
@@ -274,6 +278,14 @@ pub struct Config {
 pub const DEFAULT_INTEGRATOR: Integrator = Integrator::Midpoint;
 /// The default step bound, with [`DEFAULT_INTEGRATOR`].
 pub const DEFAULT_DISP_MAX: f64 = 3e-3;
+/// The conjugate-gradient stopping rule, the relative residual at which the solves stop.
+/// Paired windows from the same states (3D N = 500, φ = 0.56; apps/suspension/docs/cg-tolerance)
+/// move η_r by less than 10⁻⁵ % against 10⁻¹² at σ̃ = 10, far below the step's own error
+/// (≈ 0.03 %), for 40 % less time per strain; looser rules gain little more.
+pub const DEFAULT_CG_TOLERANCE: f64 = 1e-6;
+/// The stopping rule of runs made before [`Config::cg_tolerance`] was a key.
+pub const LEGACY_CG_TOLERANCE: f64 = 1e-12;
+
 /// The step bound of the reference simulator's scheme (explicit springs, Euler), the default
 /// with Euler before [`DEFAULT_INTEGRATOR`] was second order.
 pub const EULER_DISP_MAX: f64 = 1e-3;
@@ -292,6 +304,7 @@ impl Default for Config {
             fidelity: Fidelity::Full,
             xi_max: 0.5,
             solver: SolverMethod::Auto,
+            cg_tolerance: DEFAULT_CG_TOLERANCE,
             format: FrameFormat::Columnar,
             mu: 1.0,
             friction_bound: FrictionBound::FnMinusF0,
@@ -511,9 +524,12 @@ impl Config {
     /// the run started, so it takes the value that run had, not today's default
     /// (`implicit_springs`: false, the explicit springs of earlier versions;
     /// `one_body_stresslet`: true, which earlier versions always added; `integrator`:
-    /// `euler`, the only one there was).
+    /// `euler`, the only one there was; `cg_tolerance`: [`LEGACY_CG_TOLERANCE`]).
     pub fn from_run_toml(text: &str) -> Result<Config, SimError> {
         let mut table = Self::table(text)?;
+        table
+            .entry("cg_tolerance")
+            .or_insert(toml::Value::Float(LEGACY_CG_TOLERANCE));
         table
             .entry("integrator")
             .or_insert(toml::Value::String(Integrator::Euler.as_str().into()));
@@ -633,6 +649,15 @@ impl Config {
                     "must be in (0, 2] (the leading-order lubrication terms are near-field \
                      only), got {}",
                     self.xi_max
+                ),
+            ));
+        }
+        if !(self.cg_tolerance > 0.0 && self.cg_tolerance < 1.0) {
+            return Err(bad(
+                "cg_tolerance",
+                format!(
+                    "must be in (0, 1) (a relative residual), got {}",
+                    self.cg_tolerance
                 ),
             ));
         }
@@ -1023,6 +1048,32 @@ mod tests {
         let old = run_toml_without(&c, "one_body_stresslet");
         assert!(Config::from_run_toml(&old).unwrap().one_body_stresslet);
         assert!(!Config::from_toml_str(&old).unwrap().one_body_stresslet);
+    }
+
+    #[test]
+    fn the_cg_tolerance_is_a_relative_residual_and_older_runs_resume_with_theirs() {
+        for bad_value in [0.0, 1.0, -1e-8, f64::NAN, f64::INFINITY] {
+            let c = Config {
+                stress: Some(1.0),
+                cg_tolerance: bad_value,
+                ..Config::default()
+            };
+            let msg = c.validate().unwrap_err().to_string();
+            assert!(msg.contains("cg_tolerance"), "{bad_value}: {msg}");
+        }
+        let c = Config {
+            stress: Some(1.0),
+            cg_tolerance: 1e-7,
+            ..Config::default()
+        };
+        c.validate().unwrap();
+        let written = Config::from_run_toml(&c.to_run_toml().unwrap()).unwrap();
+        assert_eq!(written.cg_tolerance, 1e-7, "run.toml records it");
+        let old = run_toml_without(&c, "cg_tolerance");
+        assert_eq!(
+            Config::from_run_toml(&old).unwrap().cg_tolerance,
+            LEGACY_CG_TOLERANCE
+        );
     }
 
     #[test]

@@ -59,7 +59,9 @@ pub mod sparse_hydro;
 pub mod sparse_solve;
 pub mod validate;
 
-pub use config::{Config, Control, Fidelity, FrameFormat, FrictionBound, Integrator, KnRule};
+pub use config::{
+    Config, Control, Fidelity, FrameFormat, FrictionBound, Integrator, KnRule, DEFAULT_CG_TOLERANCE,
+};
 pub use error::SimError;
 pub use frame::{Frame, Interaction, InteractionKind};
 pub use run::{

@@ -166,6 +166,10 @@ struct RunArgs {
     /// (block-Jacobi CG).
     #[arg(long, value_parser = ["auto", "cholesky", "sparsified", "lagged", "pcg"])]
     solver: Option<String>,
+    /// Relative residual at which the conjugate-gradient solves stop (sparsified, lagged,
+    /// pcg; default 1e-6).
+    #[arg(long = "cg-tolerance")]
+    cg_tolerance: Option<f64>,
     /// Frame format: columnar (Parquet chunks) or lfdem (Parquet plus LF_DEM text).
     #[arg(long, value_parser = ["columnar", "lfdem"])]
     format: Option<String>,
@@ -283,6 +287,9 @@ fn build_config(a: &RunArgs) -> Result<Config> {
     }
     if let Some(v) = &a.solver {
         c.solver = SolverMethod::parse(v).expect("clap checked the name");
+    }
+    if let Some(v) = a.cg_tolerance {
+        c.cg_tolerance = v;
     }
     if let Some(v) = &a.format {
         c.format = if v == "lfdem" {

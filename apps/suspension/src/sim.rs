@@ -534,10 +534,10 @@ impl<S: Space> Simulation<S> {
             neighbors: NeighborList::new(n, cutoff, skin),
             solver: match lubrication {
                 None => Box::new(DragSolver::<S>::new()),
-                Some(l) => Box::new(SparseSolver::<S>::new(
-                    config.solver.resolve(S::DIM, n),
-                    l.rotations,
-                )),
+                Some(l) => Box::new(
+                    SparseSolver::<S>::new(config.solver.resolve(S::DIM, n), l.rotations)
+                        .with_cg_tolerance(config.cg_tolerance),
+                ),
             },
             lubrication,
             times: PhaseTimes::default(),

@@ -206,6 +206,13 @@ impl<S: Space> SparseSolver<S> {
         }
     }
 
+    /// The same solver with its conjugate-gradient solves stopping at `tolerance` (relative
+    /// residual) instead of 10⁻¹².
+    pub fn with_cg_tolerance(mut self, tolerance: f64) -> Self {
+        self.pcg.tolerance = tolerance;
+        self
+    }
+
     /// Whether rotations are unknowns of the solve.
     pub fn rotations(&self) -> bool {
         self.rotations

@@ -29,6 +29,7 @@ fn the_solve_balances_forces_to_1e_10_relative() {
         ] {
             let c = Config {
                 solver,
+                cg_tolerance: 1e-12,
                 ..cfg(2, 60, 0.78, 10.0, fidelity)
             };
             let mut s = Simulation::<Dim2>::new(&c).unwrap();
@@ -41,7 +42,11 @@ fn the_solve_balances_forces_to_1e_10_relative() {
             assert!(gaps > 0 && contacts > 0, "{gaps} gaps, {contacts} contacts");
             assert!(worst < 1e-10, "{fidelity:?} {solver:?}: {worst:e}");
         }
-        let mut s = Simulation::<Dim3>::new(&cfg(3, 60, 0.56, 10.0, fidelity)).unwrap();
+        let c = Config {
+            cg_tolerance: 1e-12,
+            ..cfg(3, 60, 0.56, 10.0, fidelity)
+        };
+        let mut s = Simulation::<Dim3>::new(&c).unwrap();
         let mut worst = 0.0f64;
         steps(&mut s, 60, |s| {
             worst = worst.max(s.balance_residual_relative())
@@ -52,11 +57,12 @@ fn the_solve_balances_forces_to_1e_10_relative() {
 
 #[test]
 fn the_sparsified_solve_follows_the_direct_one() {
-    // Same scene, same steps: the two solvers differ by the CG tolerance (10⁻¹²) only, so
-    // over a short run (before the dynamics' chaos amplifies it) the states agree closely.
+    // Same scene, same steps: at a CG tolerance of 10⁻¹² the two solvers differ by it only,
+    // so over a short run (before the dynamics' chaos amplifies it) the states agree closely.
     let run = |solver| {
         let c = Config {
             solver,
+            cg_tolerance: 1e-12,
             ..cfg(3, 60, 0.56, 10.0, Fidelity::Full)
         };
         let mut s = Simulation::<Dim3>::new(&c).unwrap();
@@ -77,6 +83,36 @@ fn the_sparsified_solve_follows_the_direct_one() {
         .map(|(a, b)| (a - b).norm())
         .fold(0.0, f64::max);
     assert!(worst < 1e-8, "largest position difference {worst:e}");
+}
+
+#[test]
+fn the_cg_tolerance_sets_where_the_iterative_solves_stop() {
+    // 3D's sparsified solve: a looser stopping rule takes fewer iterations and leaves a
+    // force-balance residual of its own size, the default one of round-off.
+    let run = |cg_tolerance| {
+        let c = Config {
+            cg_tolerance,
+            ..cfg(3, 60, 0.56, 10.0, Fidelity::Full)
+        };
+        let mut s = Simulation::<Dim3>::new(&c).unwrap();
+        let (mut iterations, mut worst) = (0, 0.0f64);
+        steps(&mut s, 40, |s| {
+            iterations += s.state().iterations;
+            worst = worst.max(s.balance_residual_relative());
+        });
+        (iterations, worst)
+    };
+    let (tight, tight_residual) = run(1e-12);
+    let (loose, loose_residual) = run(1e-5);
+    assert!(
+        (loose as f64) < 0.8 * tight as f64,
+        "iterations: {loose} at 1e-5 against {tight} at 1e-12"
+    );
+    assert!(tight_residual < 1e-10, "{tight_residual:e}");
+    assert!(
+        loose_residual > 1e3 * tight_residual && loose_residual < 1e-3,
+        "{loose_residual:e} against {tight_residual:e}"
+    );
 }
 
 #[test]
@@ -329,6 +365,7 @@ fn rotations_are_left_out_without_friction_or_shear_modes() {
     // 3D: translations only (3 dofs per particle instead of 6).
     let c3 = Config {
         mu: 0.0,
+        cg_tolerance: 1e-12,
         ..cfg(3, 50, 0.56, 10.0, Fidelity::Normal)
     };
     let mut s3 = Simulation::<Dim3>::new(&c3).unwrap();
