@@ -34,7 +34,7 @@ const INTEGRAL_FROM: f64 = 4_503_599_627_370_496.0;
 /// every listed pair at every evaluation of a simulation, where that call was 5 % of a step.
 #[inline]
 fn round(x: f64) -> f64 {
-    if !(x.abs() < INTEGRAL_FROM) {
+    if x.is_nan() || x.abs() >= INTEGRAL_FROM {
         return x; // integral already, infinite or NaN
     }
     let t = (x as i64) as f64; // truncated toward zero, exactly
@@ -49,7 +49,7 @@ fn round(x: f64) -> f64 {
 /// `x.floor()`, bit for bit, without the libm call (as [`round`]).
 #[inline]
 fn floor(x: f64) -> f64 {
-    if !(x.abs() < INTEGRAL_FROM) {
+    if x.is_nan() || x.abs() >= INTEGRAL_FROM {
         return x;
     }
     let t = (x as i64) as f64;
