@@ -279,9 +279,9 @@ pub const DEFAULT_INTEGRATOR: Integrator = Integrator::Midpoint;
 /// The default step bound, with [`DEFAULT_INTEGRATOR`].
 pub const DEFAULT_DISP_MAX: f64 = 3e-3;
 /// The conjugate-gradient stopping rule, the relative residual at which the solves stop.
-/// Paired windows from the same states (3D N = 500, φ = 0.56; apps/suspension/docs/cg-tolerance)
-/// move η_r by less than 10⁻⁵ % against 10⁻¹² at σ̃ = 10, far below the step's own error
-/// (≈ 0.03 %), for 40 % less time per strain; looser rules gain little more.
+/// Paired windows from the same states (3D N = 500, φ = 0.56, σ̃ = 1, 10, 100;
+/// apps/suspension/docs/scheme-pairs) move η_r by at most 10⁻⁵ % against 10⁻¹² at σ̃ ≤ 10 and
+/// 3·10⁻³ % at 100, far below the step's own error, for 1.5–1.6× less time per strain.
 pub const DEFAULT_CG_TOLERANCE: f64 = 1e-6;
 /// The stopping rule of runs made before [`Config::cg_tolerance`] was a key.
 pub const LEGACY_CG_TOLERANCE: f64 = 1e-12;
