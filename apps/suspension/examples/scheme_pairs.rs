@@ -220,39 +220,25 @@ const HALVING: [Row; 4] = [
 
 /// Where the conjugate-gradient solves stop (3D's `sparsified` solve): the reference stops at
 /// a relative residual of 10⁻¹², whose runs equal the direct solve's to a summary's digits.
+/// A row of [`CG`]: the sparsified solve stopping at relative residual `$t`.
+macro_rules! cg_row {
+    ($t:literal) => {
+        Row {
+            name: concat!("cg_tolerance ", stringify!($t)),
+            apply: |c| c.cg_tolerance = $t,
+        }
+    };
+}
+
 const CG: [Row; 8] = [
-    Row {
-        name: "cg_tolerance 1e-12",
-        apply: |c| c.cg_tolerance = 1e-12,
-    },
-    Row {
-        name: "cg_tolerance 1e-10",
-        apply: |c| c.cg_tolerance = 1e-10,
-    },
-    Row {
-        name: "cg_tolerance 1e-8",
-        apply: |c| c.cg_tolerance = 1e-8,
-    },
-    Row {
-        name: "cg_tolerance 1e-7",
-        apply: |c| c.cg_tolerance = 1e-7,
-    },
-    Row {
-        name: "cg_tolerance 1e-6",
-        apply: |c| c.cg_tolerance = 1e-6,
-    },
-    Row {
-        name: "cg_tolerance 1e-5",
-        apply: |c| c.cg_tolerance = 1e-5,
-    },
-    Row {
-        name: "cg_tolerance 1e-4",
-        apply: |c| c.cg_tolerance = 1e-4,
-    },
-    Row {
-        name: "cg_tolerance 1e-3",
-        apply: |c| c.cg_tolerance = 1e-3,
-    },
+    cg_row!(1e-12),
+    cg_row!(1e-10),
+    cg_row!(1e-8),
+    cg_row!(1e-7),
+    cg_row!(1e-6),
+    cg_row!(1e-5),
+    cg_row!(1e-4),
+    cg_row!(1e-3),
 ];
 
 const STIFFNESS: [Row; 3] = [
@@ -427,7 +413,7 @@ fn compare<S: Space>(config: &Config, rows: &[Row], plan: &Plan) {
             mean(&|m| m.evaluations as f64) / plan.window,
             mean(&|m| m.seconds) / plan.window,
             percent(dm),
-            percent(se),
+            percent(se).trim_start_matches('+'),
             percent(median)
         );
     }
