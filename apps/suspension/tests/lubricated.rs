@@ -88,7 +88,7 @@ fn the_sparsified_solve_follows_the_direct_one() {
 #[test]
 fn the_cg_tolerance_sets_where_the_iterative_solves_stop() {
     // 3D's sparsified solve: a looser stopping rule takes fewer iterations and leaves a
-    // force-balance residual of its own size, the default one of round-off.
+    // force-balance residual of its own size, the tight one a residual of round-off.
     let run = |cg_tolerance| {
         let c = Config {
             cg_tolerance,
