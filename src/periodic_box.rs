@@ -31,7 +31,8 @@ const INTEGRAL_FROM: f64 = 4_503_599_627_370_496.0;
 
 /// `x.round()` (half away from zero), bit for bit, without the libm call `f64::round`
 /// compiles to on baseline x86-64 (no SSE4.1 rounding instruction). `minimum_image` runs for
-/// every listed pair at every evaluation of a simulation, where that call was 5 % of a step.
+/// every candidate pair; in the simulator's initial relaxation that call was most of the 5 %
+/// `round` took in a profile (2D N = 500: start-up 1.25 → 1.0 s; steps unchanged).
 #[inline]
 fn round(x: f64) -> f64 {
     if x.is_nan() || x.abs() >= INTEGRAL_FROM {
