@@ -203,3 +203,52 @@ fn figure_7_fits_at_the_measured_jamming_value_when_the_jamming_state_ran() {
         fig7.caption
     );
 }
+
+/// A point archived without its frames and diagrams (its averages kept) is left out of the
+/// figures that draw frames or diagrams, and their captions name it; the rest still draw.
+#[test]
+fn a_point_without_frames_is_left_out_of_the_drawn_figures_by_name() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sweep = Sweep::create_or_extend(
+        tmp.path(),
+        "t",
+        drag_settings(0.2, 0.0, 4),
+        &grid(&[2], &[0.78], &[1.0, 3.0, 30.0], &[16]),
+    )
+    .unwrap();
+    sweep.run_all(&SyntheticSimulator::default(), 2).unwrap();
+    let points = tmp.path().join("points");
+    let stripped = std::fs::read_dir(&points)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.file_name().unwrap().to_string_lossy().ends_with("-s3"))
+        .expect("the σ̃ = 3 point");
+    std::fs::remove_dir_all(stripped.join("sim")).unwrap();
+    std::fs::remove_file(stripped.join("network").join("diagrams.jsonl")).unwrap();
+
+    let rep = make_report(tmp.path()).unwrap();
+    let caption = |n: &str| {
+        rep.figures
+            .iter()
+            .find(|f| f.number == n)
+            .unwrap_or_else(|| panic!("figure {n} missing: {:?}", rep.missing))
+            .caption
+            .clone()
+    };
+    for n in ["2a", "5"] {
+        let c = caption(n);
+        assert!(
+            c.contains("Left out, not readable here: σ̃ = 3:"),
+            "figure {n}: {c}"
+        );
+        assert!(!c.contains("σ̃ = 1:") && !c.contains("σ̃ = 30:"), "{c}");
+    }
+    assert!(caption("2a").contains("at 2 stresses"), "{}", caption("2a"));
+    assert!(caption("2b").contains("σ̃ = 30,"), "{}", caption("2b"));
+    assert!(rep.figures.iter().any(|f| f.number == "3"));
+    assert!(
+        rep.missing.iter().all(|m| m.starts_with("Figure 9")),
+        "{:?}",
+        rep.missing
+    );
+}

@@ -189,18 +189,28 @@ pub(super) fn fig2_3_network(points: &[PointData], out: &Path) -> anyhow::Result
     let (key, group) =
         pick_drawn_group(points).ok_or_else(|| anyhow::anyhow!("no complete state point"))?;
     let dim = key.0;
-    let chosen = spread(group.len(), 4);
+    // A point archived without its frames keeps its averages but cannot be drawn: the figure
+    // draws the others and its caption names what it left out.
+    let (framed, unframed) = with_last_frames(&group);
+    if framed.is_empty() {
+        anyhow::bail!(
+            "no point of {} has frames in this folder ({})",
+            group_label(&key),
+            unframed.join("; ")
+        );
+    }
+    let chosen = spread(framed.len(), 4);
     let mut panels = Vec::new();
     for &i in &chosen {
-        let p = group[i];
-        let f = crate::source::last_frame(&p.run_dir())?;
+        let (p, f) = &framed[i];
         panels.push(NetPanel {
             title: format!("σ̃ = {}, strain γ = {:.2}", p.stress(), f.strain),
-            frame: f,
+            frame: f.clone(),
             threshold: None,
             force_factor: p.force_factor(),
         });
     }
+    let drawn: Vec<&PointData> = chosen.iter().map(|&i| framed[i].0).collect();
     let has_lubrication = panels.iter().any(|p| {
         p.frame
             .interactions
@@ -229,7 +239,7 @@ pub(super) fn fig2_3_network(points: &[PointData], out: &Path) -> anyhow::Result
         },
     };
     saved(&fig, out, "fig2a_networks")?;
-    let (p, frame) = one_frame_state(points, &group)?;
+    let (p, frame) = one_frame_state(points, &framed);
     let frame_key = (p.point.dim, OrderedFloat(p.point.phi), p.n());
     let fmax = frame
         .interactions
@@ -268,7 +278,7 @@ pub(super) fn fig2_3_network(points: &[PointData], out: &Path) -> anyhow::Result
             format!(
                 "The {dim}D interaction network at {} stresses ({}): last frame of each run{}; red frictional \
                  (sticking or sliding) contacts, green frictionless contacts{}, line width ∝ F = f_n/σ̃; \
-                 segments across the periodic boundary are drawn on both sides. {}",
+                 segments across the periodic boundary are drawn on both sides.{} {}",
                 chosen.len(),
                 group_label(&key),
                 if dim == 2 {
@@ -281,7 +291,8 @@ pub(super) fn fig2_3_network(points: &[PointData], out: &Path) -> anyhow::Result
                 } else {
                     " (lubrication pairs not drawn)"
                 },
-                provenance(&group)
+                left_out(&unframed),
+                provenance(&drawn)
             ),
         ),
         entry(
@@ -322,19 +333,43 @@ fn is_paper_frame_state(p: &PointData) -> bool {
     p.point.dim == dim && (p.point.phi - phi).abs() < 1e-9 && (p.stress() - stress).abs() < 1e-6
 }
 
-/// The point and frame of figures 2b and 3: the last frame of the paper's state where the
-/// campaign has it with its frames, else that of the drawn group's largest stress.
-fn one_frame_state<'a>(
-    points: &'a [PointData],
-    group: &[&'a PointData],
-) -> anyhow::Result<(&'a PointData, Frame)> {
-    if let Some(p) = points.iter().find(|p| is_paper_frame_state(p)) {
-        if let Ok(f) = crate::source::last_frame(&p.run_dir()) {
-            return Ok((p, f));
+/// The group's points with their last frames, in the group's order, and a description of each
+/// point whose frames could not be read.
+fn with_last_frames<'a>(group: &[&'a PointData]) -> (Vec<(&'a PointData, Frame)>, Vec<String>) {
+    let mut framed = Vec::new();
+    let mut unframed = Vec::new();
+    for &p in group {
+        match crate::source::last_frame(&p.run_dir()) {
+            Ok(f) => framed.push((p, f)),
+            Err(e) => unframed.push(format!("σ̃ = {}: {e}", p.stress())),
         }
     }
-    let p = group[group.len() - 1];
-    Ok((p, crate::source::last_frame(&p.run_dir())?))
+    (framed, unframed)
+}
+
+/// The caption's sentence for points a figure could not draw (empty when there are none).
+pub(super) fn left_out(what: &[String]) -> String {
+    if what.is_empty() {
+        String::new()
+    } else {
+        format!(" Left out, not readable here: {}.", what.join("; "))
+    }
+}
+
+/// The point and frame of figures 2b and 3: the last frame of the paper's state where the
+/// campaign has it with its frames, else that of the drawn group's largest stress with frames
+/// (`framed` is not empty).
+fn one_frame_state<'a>(
+    points: &'a [PointData],
+    framed: &[(&'a PointData, Frame)],
+) -> (&'a PointData, Frame) {
+    if let Some(p) = points.iter().find(|p| is_paper_frame_state(p)) {
+        if let Ok(f) = crate::source::last_frame(&p.run_dir()) {
+            return (p, f);
+        }
+    }
+    let (p, f) = &framed[framed.len() - 1];
+    (p, f.clone())
 }
 
 fn fig3_one_frame(

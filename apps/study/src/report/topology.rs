@@ -153,8 +153,18 @@ pub(super) fn fig5_densities(points: &[PointData], out: &Path) -> anyhow::Result
         pick_drawn_group(points).ok_or_else(|| anyhow::anyhow!("no complete state point"))?;
     let mut panels = Vec::new();
     let mut hi: f64 = 0.0;
-    for p in &group {
-        let recs = read_diagrams(&p.network().join(files::DIAGRAMS))?;
+    // A point archived without its diagrams keeps its averages but cannot be drawn: the figure
+    // draws the others and its caption names what it left out.
+    let mut unread = Vec::new();
+    let mut drawn = Vec::new();
+    for &p in &group {
+        let path = p.network().join(files::DIAGRAMS);
+        if !path.exists() {
+            unread.push(format!("σ̃ = {}: no {}", p.stress(), path.display()));
+            continue;
+        }
+        drawn.push(p);
+        let recs = read_diagrams(&path)?;
         let mut pts = Vec::new();
         let mut ess = 0;
         for r in recs
@@ -176,7 +186,10 @@ pub(super) fn fig5_densities(points: &[PointData], out: &Path) -> anyhow::Result
         panels.push((format!("σ̃ = {}", p.stress()), pts, ess));
     }
     if panels.iter().all(|p| p.1.is_empty()) {
-        anyhow::bail!("no finite β0 points after the transient");
+        anyhow::bail!(
+            "no finite β0 points after the transient{}",
+            super::network::left_out(&unread)
+        );
     }
     let fig = DensityFigure {
         title: format!(
@@ -198,8 +211,9 @@ pub(super) fn fig5_densities(points: &[PointData], out: &Path) -> anyhow::Result
         format!(
             "Densities (40 × 40 bins, colour ∝ log(1 + count)) of the superposed β0 diagrams over all frames \
              after the transient, periodic quotient, one panel per σ̃; essential classes are counted in the \
-             panel titles but not drawn.{phi_note} {}",
-            provenance(&group)
+             panel titles but not drawn.{phi_note}{} {}",
+            super::network::left_out(&unread),
+            provenance(&drawn)
         ),
     )])
 }
