@@ -39,9 +39,11 @@ pub fn suspension_config(
     let mut config = suspension::Config {
         // A sweep that names no step ran (and runs) Euler's default step; one with a
         // second-order integrator names its step (presets.rs).
-        disp_max: settings
-            .disp_max
-            .unwrap_or(suspension::config::EULER_DISP_MAX),
+        disp_max: Some(
+            settings
+                .disp_max
+                .unwrap_or(suspension::config::EULER_DISP_MAX),
+        ),
         ..config
     };
     if let Some(t) = settings.tolerance {
@@ -149,10 +151,15 @@ mod tests {
         // A sweep that names no step runs Euler's step, as sweeps always have (the
         // simulator's own default is the midpoint step).
         let default = suspension_config(&point, &settings).unwrap();
-        assert_eq!(default.disp_max, suspension::config::EULER_DISP_MAX);
+        assert_eq!(default.disp_max_value(), suspension::config::EULER_DISP_MAX);
         assert_eq!(default.integrator, suspension::Integrator::Euler);
         settings.disp_max = Some(3e-3);
-        assert_eq!(suspension_config(&point, &settings).unwrap().disp_max, 3e-3);
+        assert_eq!(
+            suspension_config(&point, &settings)
+                .unwrap()
+                .disp_max_value(),
+            3e-3
+        );
         assert!(SuspensionSimulator
             .describe(&settings)
             .contains("disp_max 0.003"));

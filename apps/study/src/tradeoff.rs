@@ -133,7 +133,7 @@ pub fn variant_config(
         frame_every: scene.frame_every,
         seed: scene.seed,
         fidelity: v.fidelity,
-        disp_max: v.disp_max,
+        disp_max: Some(v.disp_max),
         kn_per_stress: base.kn_per_stress * v.kn_factor,
         implicit_springs: v.implicit_springs,
         transient: scene.transient,
@@ -360,7 +360,7 @@ mod tests {
         );
         let coarse =
             variant_config(&s, 2.0, vs.iter().find(|v| v.disp_max == 1e-2).unwrap()).unwrap();
-        assert_eq!(coarse.disp_max, 1e-2);
+        assert_eq!(coarse.disp_max, Some(1e-2));
         assert_eq!(coarse.seed, reference.seed);
         assert_eq!(reference.stress, Some(2.0));
         assert!(!reference.implicit_springs && !stiff.implicit_springs);

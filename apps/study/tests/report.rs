@@ -238,10 +238,10 @@ fn a_point_without_frames_is_left_out_of_the_drawn_figures_by_name() {
     for n in ["2a", "5"] {
         let c = caption(n);
         assert!(
-            c.contains("Left out, not readable here: σ̃ = 3:"),
+            c.contains("Left out, not readable here: σ̃ = 3 (its"),
             "figure {n}: {c}"
         );
-        assert!(!c.contains("σ̃ = 1:") && !c.contains("σ̃ = 30:"), "{c}");
+        assert!(!c.contains("σ̃ = 1 (") && !c.contains("σ̃ = 30 ("), "{c}");
     }
     assert!(caption("2a").contains("at 2 stresses"), "{}", caption("2a"));
     assert!(caption("2b").contains("σ̃ = 30,"), "{}", caption("2b"));

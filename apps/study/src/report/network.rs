@@ -341,7 +341,10 @@ fn with_last_frames<'a>(group: &[&'a PointData]) -> (Vec<(&'a PointData, Frame)>
     for &p in group {
         match crate::source::last_frame(&p.run_dir()) {
             Ok(f) => framed.push((p, f)),
-            Err(e) => unframed.push(format!("σ̃ = {}: {e}", p.stress())),
+            Err(_) if !p.run_dir().exists() => {
+                unframed.push(format!("σ̃ = {} (its frames were not kept)", p.stress()))
+            }
+            Err(e) => unframed.push(format!("σ̃ = {} ({e})", p.stress())),
         }
     }
     (framed, unframed)

@@ -160,7 +160,7 @@ pub(super) fn fig5_densities(points: &[PointData], out: &Path) -> anyhow::Result
     for &p in &group {
         let path = p.network().join(files::DIAGRAMS);
         if !path.exists() {
-            unread.push(format!("σ̃ = {}: no {}", p.stress(), path.display()));
+            unread.push(format!("σ̃ = {} (its diagrams were not kept)", p.stress()));
             continue;
         }
         drawn.push(p);
