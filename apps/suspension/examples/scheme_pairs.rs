@@ -19,6 +19,9 @@
 //!   explicit reference is too expensive (σ̃ ≥ 50 in 3D).
 //! - `cg`: where the conjugate-gradient solves stop (`cg_tolerance` 10⁻¹⁰ … 10⁻³) against the
 //!   10⁻¹² of earlier runs.
+//! - `midpoint-steps`: the midpoint step doubled from 1.5·10⁻³ to 2.4·10⁻², and the reference
+//!   simulator's scheme, against midpoint at 7.5·10⁻⁴: the largest step as accurate as that
+//!   scheme, stress by stress.
 //! - `stiffness`: k_n halved and doubled against the default. A new stiffness starts from the
 //!   default's overlaps, far from its own, so give it a `SETTLE` to relax (0.1 strain leaves
 //!   part of the relaxation in the window, 0.3 less; the pairing weakens as it grows).
@@ -27,10 +30,11 @@
 //! [WINDOW] [SPACING] [TRANSIENT] [SEED] [SETTLE]`, e.g. `... -- schemes 2 500 0.78 10 10 0.1
 //! 0.2 0.5 1 0`.
 
+use suspension::config::DEFAULT_DISP_MAX;
 use suspension::space::Space;
 use suspension::{Config, Dim2, Dim3, Event, Guards, Integrator, Simulation};
 
-/// A row: its name and how it changes the default configuration.
+/// A row: its name and how it changes the set's base configuration (see `main`).
 struct Row {
     name: &'static str,
     apply: fn(&mut Config),
@@ -50,7 +54,7 @@ const SCHEMES: [Row; 6] = [
     },
     Row {
         name: "implicit, disp_max 5e-4",
-        apply: |c| c.disp_max = 5e-4,
+        apply: |c| c.disp_max = Some(5e-4),
     },
     Row {
         name: "implicit, disp_max 1e-3 (default)",
@@ -58,11 +62,11 @@ const SCHEMES: [Row; 6] = [
     },
     Row {
         name: "implicit, disp_max 3e-3",
-        apply: |c| c.disp_max = 3e-3,
+        apply: |c| c.disp_max = Some(3e-3),
     },
     Row {
         name: "implicit, disp_max 1e-2",
-        apply: |c| c.disp_max = 1e-2,
+        apply: |c| c.disp_max = Some(1e-2),
     },
 ];
 
@@ -88,19 +92,19 @@ const TOLERANCES: [Row; 6] = [
     },
     Row {
         name: "implicit, disp_max 1e-3/c",
-        apply: |c| c.disp_max = 1e-3 / calibration_constant(c.dim),
+        apply: |c| c.disp_max = Some(1e-3 / calibration_constant(c.dim)),
     },
     Row {
         name: "implicit, disp_max 3e-3/c",
-        apply: |c| c.disp_max = 3e-3 / calibration_constant(c.dim),
+        apply: |c| c.disp_max = Some(3e-3 / calibration_constant(c.dim)),
     },
     Row {
         name: "implicit, disp_max 1e-2/c",
-        apply: |c| c.disp_max = 1e-2 / calibration_constant(c.dim),
+        apply: |c| c.disp_max = Some(1e-2 / calibration_constant(c.dim)),
     },
     Row {
         name: "implicit, disp_max 2e-2/c",
-        apply: |c| c.disp_max = 2e-2 / calibration_constant(c.dim),
+        apply: |c| c.disp_max = Some(2e-2 / calibration_constant(c.dim)),
     },
 ];
 
@@ -142,42 +146,42 @@ const INTEGRATORS: [Row; 10] = [
         name: "heun, disp_max 3e-3",
         apply: |c| {
             c.integrator = Integrator::Heun;
-            c.disp_max = 3e-3;
+            c.disp_max = Some(3e-3);
         },
     },
     Row {
         name: "heun, disp_max 1e-2",
         apply: |c| {
             c.integrator = Integrator::Heun;
-            c.disp_max = 1e-2;
+            c.disp_max = Some(1e-2);
         },
     },
     Row {
         name: "heun, disp_max 3e-2",
         apply: |c| {
             c.integrator = Integrator::Heun;
-            c.disp_max = 3e-2;
+            c.disp_max = Some(3e-2);
         },
     },
     Row {
         name: "midpoint, disp_max 3e-3",
         apply: |c| {
             c.integrator = Integrator::Midpoint;
-            c.disp_max = 3e-3;
+            c.disp_max = Some(3e-3);
         },
     },
     Row {
         name: "midpoint, disp_max 1e-2",
         apply: |c| {
             c.integrator = Integrator::Midpoint;
-            c.disp_max = 1e-2;
+            c.disp_max = Some(1e-2);
         },
     },
     Row {
         name: "midpoint, disp_max 3e-2",
         apply: |c| {
             c.integrator = Integrator::Midpoint;
-            c.disp_max = 3e-2;
+            c.disp_max = Some(3e-2);
         },
     },
 ];
@@ -192,28 +196,28 @@ const HALVING: [Row; 4] = [
         name: "midpoint, disp_max 7.5e-4",
         apply: |c| {
             c.integrator = Integrator::Midpoint;
-            c.disp_max = 7.5e-4;
+            c.disp_max = Some(7.5e-4);
         },
     },
     Row {
         name: "midpoint, disp_max 1.5e-3",
         apply: |c| {
             c.integrator = Integrator::Midpoint;
-            c.disp_max = 1.5e-3;
+            c.disp_max = Some(1.5e-3);
         },
     },
     Row {
         name: "midpoint, disp_max 3e-3 (default)",
         apply: |c| {
             c.integrator = Integrator::Midpoint;
-            c.disp_max = 3e-3;
+            c.disp_max = Some(3e-3);
         },
     },
     Row {
         name: "midpoint, disp_max 6e-3",
         apply: |c| {
             c.integrator = Integrator::Midpoint;
-            c.disp_max = 6e-3;
+            c.disp_max = Some(6e-3);
         },
     },
 ];
@@ -239,6 +243,40 @@ const CG: [Row; 8] = [
     cg_row!(1e-5),
     cg_row!(1e-4),
     cg_row!(1e-3),
+];
+
+/// A row of [`MIDPOINT_STEPS`]: the midpoint integrator at `disp_max` `$d`.
+macro_rules! midpoint_row {
+    ($d:literal) => {
+        Row {
+            name: concat!("midpoint, disp_max ", stringify!($d)),
+            apply: |c| {
+                c.integrator = Integrator::Midpoint;
+                c.disp_max = Some($d);
+            },
+        }
+    };
+}
+
+/// The midpoint step's error as it doubles, against midpoint at a quarter of the default step
+/// (as [`HALVING`]), beside the reference simulator's scheme measured against the same
+/// reference: at each stress, the largest step whose error is no larger than that scheme's.
+const MIDPOINT_STEPS: [Row; 7] = [
+    midpoint_row!(7.5e-4),
+    Row {
+        name: "LF_DEM's scheme: explicit, euler, disp_max 1e-3, no stability cap",
+        apply: |c| {
+            c.implicit_springs = false;
+            c.integrator = Integrator::Euler;
+            c.disp_max = Some(1e-3);
+            c.dt_stability = 1e12;
+        },
+    },
+    midpoint_row!(1.5e-3),
+    midpoint_row!(3e-3),
+    midpoint_row!(6e-3),
+    midpoint_row!(1.2e-2),
+    midpoint_row!(2.4e-2),
 ];
 
 const STIFFNESS: [Row; 3] = [
@@ -272,7 +310,8 @@ struct Window {
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let usage =
-        "usage: scheme_pairs schemes|stiffness|tolerance|integrators|halving|cg DIM N PHI STRESS \
+        "usage: scheme_pairs schemes|stiffness|tolerance|integrators|halving|cg|midpoint-steps DIM N \
+                 PHI STRESS \
                  [WINDOWS] [WINDOW] [SPACING] [TRANSIENT] [SEED] [SETTLE]";
     let rows: &[Row] = match args.first().map(String::as_str) {
         Some("schemes") if args.len() >= 5 => &SCHEMES,
@@ -281,6 +320,7 @@ fn main() {
         Some("integrators") if args.len() >= 5 => &INTEGRATORS,
         Some("halving") if args.len() >= 5 => &HALVING,
         Some("cg") if args.len() >= 5 => &CG,
+        Some("midpoint-steps") if args.len() >= 5 => &MIDPOINT_STEPS,
         _ => {
             eprintln!("{usage}");
             std::process::exit(2);
@@ -292,7 +332,20 @@ fn main() {
                 .unwrap_or_else(|_| panic!("argument {} ({a}) is not a number\n{usage}", k + 1))
         })
     };
+    // The sets measured before the midpoint step became the default keep the base they were
+    // measured on, Euler at disp_max 10⁻³: their rows change only what they name.
+    let euler_base = matches!(
+        args[0].as_str(),
+        "schemes" | "stiffness" | "tolerance" | "integrators"
+    );
+    let (integrator, disp_max) = if euler_base {
+        (Integrator::Euler, 1e-3)
+    } else {
+        (Config::default().integrator, DEFAULT_DISP_MAX)
+    };
     let config = Config {
+        integrator,
+        disp_max: Some(disp_max),
         dim: num(1, 2.0) as usize,
         particles: num(2, 500.0) as usize,
         phi: num(3, 0.78),

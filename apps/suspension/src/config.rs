@@ -220,8 +220,11 @@ pub struct Config {
     /// Lubrication regularisation δ (reduced gap), also sets the contact dashpot values.
     pub delta: f64,
     /// Largest non-affine displacement per step (a units). Set directly, or through
-    /// `tolerance`; give one of the two.
-    pub disp_max: f64,
+    /// `tolerance`; give one of the two. Unset, [`Config::default_disp_max`] chooses it (the
+    /// midpoint step as accurate as the reference simulator's scheme, by stress); the resolved
+    /// value is written to `run.toml`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub disp_max: Option<f64>,
     /// Accuracy asked for: the largest relative error of the time-averaged η_r against the
     /// converged (step → 0) answer, for example `0.003`. [`Config::set_tolerance`] (and a
     /// scene file's `tolerance` key) sets the integrator and `disp_max` from it by
@@ -238,7 +241,7 @@ pub struct Config {
     /// `disp_max` does). Default on: as accurate as the reference simulator's explicit
     /// springs at 2–4× fewer steps (measured; apps/suspension/README.md).
     pub implicit_springs: bool,
-    /// Time integrator: `midpoint` (default, with `disp_max` [`DEFAULT_DISP_MAX`]) or `heun`,
+    /// Time integrator: `midpoint` (default, with [`Config::default_disp_max`]) or `heun`,
     /// second order with two velocity solves per step (with `implicit_springs` the springs
     /// follow the trapezoidal rule, apps/suspension/docs/model.md, time stepping); or `euler`,
     /// first order with one solve per step (whose error model a `tolerance` uses).
@@ -270,14 +273,37 @@ pub struct Config {
     pub max_wall: Option<f64>,
 }
 
-/// The default integrator and step: second order at `disp_max = 3·10⁻³`, measured by paired
-/// windows within 0.1 % of the converged η_r in 2D (σ̃ = 10) and 3D (σ̃ = 1 and 10), as
-/// accurate as the reference simulator's own scheme (explicit springs, Euler, 10⁻³) at about
-/// 1.6× fewer velocity solves (apps/suspension/docs/scheme-pairs). Euler at 10⁻³, the default
-/// before, errs by +0.2–0.5 % in the thickened state.
+/// The default integrator: second order, with the step of [`LFDEM_ACCURACY_STEPS`]. Euler at
+/// 10⁻³, the default before, errs by +0.2–0.5 % in the thickened state.
 pub const DEFAULT_INTEGRATOR: Integrator = Integrator::Midpoint;
-/// The default step bound, with [`DEFAULT_INTEGRATOR`].
+/// The step bound where no stress-dependent default applies (rate control, explicit springs,
+/// an integrator other than midpoint), and the midpoint step a `tolerance` runs: within 0.1 %
+/// of the converged η_r in 2D (σ̃ = 10) and 3D (σ̃ = 1 and 10)
+/// (apps/suspension/docs/scheme-pairs).
 pub const DEFAULT_DISP_MAX: f64 = 3e-3;
+/// The midpoint step as accurate as the reference simulator's own scheme (explicit springs,
+/// Euler, `disp_max` 10⁻³), as `(σ̃, disp_max)` by dimension: at each listed stress, the
+/// largest step of a doubling series (1.5·10⁻³ … 2.4·10⁻²) whose paired η_r error against
+/// midpoint at 7.5·10⁻⁴ is no larger than that scheme's (`scheme_pairs midpoint-steps`,
+/// apps/suspension/docs/scheme-pairs): the upper end of its error's one-standard-error
+/// interval, |mean| + s.e. over the windows, is within that scheme's. Between two listed
+/// stresses [`lfdem_accuracy_step`] takes the step of the higher (the error grows with the
+/// stress), below the first the first's, above the last no more than [`DEFAULT_DISP_MAX`].
+pub const LFDEM_ACCURACY_STEPS: [&[(f64, f64)]; 2] = [
+    &[(0.1, 1.2e-2), (1.0, 1.2e-2), (10.0, 6e-3), (50.0, 3e-3)],
+    &[(1.0, 1.2e-2), (10.0, 3e-3)],
+];
+
+/// The step of [`LFDEM_ACCURACY_STEPS`] at `stress` in dimension `dim`.
+pub fn lfdem_accuracy_step(dim: usize, stress: f64) -> f64 {
+    let table = LFDEM_ACCURACY_STEPS[usize::from(dim != 2)];
+    match table.iter().find(|&&(s, _)| stress <= s) {
+        Some(&(_, step)) => step,
+        // Beyond the measured stresses the error grows on: no step longer than the default
+        // that ran there before.
+        None => table[table.len() - 1].1.min(DEFAULT_DISP_MAX),
+    }
+}
 /// The conjugate-gradient stopping rule, the relative residual at which the solves stop.
 /// Paired windows from the same states (3D N = 500, φ = 0.56, σ̃ = 1, 10, 100;
 /// apps/suspension/docs/scheme-pairs) move η_r by at most 10⁻⁵ % against 10⁻¹² at σ̃ ≤ 10 and
@@ -317,7 +343,7 @@ impl Default for Config {
             solve_all_dofs: false,
             one_body_stresslet: false,
             delta: 1e-3,
-            disp_max: DEFAULT_DISP_MAX,
+            disp_max: None,
             tolerance: None,
             dt_stability: 0.5,
             implicit_springs: true,
@@ -514,7 +540,7 @@ impl Config {
             let (integrator, disp_max) = scheme_for_tolerance(self.dim, stress, tolerance, named)
                 .map_err(|m| bad("tolerance", m))?;
             self.integrator = integrator;
-            self.disp_max = disp_max;
+            self.disp_max = Some(disp_max);
         }
         self.tolerance = Some(tolerance);
         Ok(())
@@ -713,19 +739,20 @@ impl Config {
             }
             let (_, derived) = scheme_for_tolerance(self.dim, stress, t, Some(self.integrator))
                 .map_err(|m| bad("tolerance", m))?;
-            if (self.disp_max - derived).abs() > 1e-9 * derived {
+            let disp_max = self.disp_max_value();
+            if (disp_max - derived).abs() > 1e-9 * derived {
                 return Err(bad(
                     "tolerance",
                     format!(
                         "{t} asks for disp_max {derived:e} with {} in {}D, but disp_max is {:e}: \
                          set it with Config::set_tolerance (or, resuming, it was recorded by a \
                          version with another error model: resume with that version)",
-                        self.integrator, self.dim, self.disp_max
+                        self.integrator, self.dim, disp_max
                     ),
                 ));
             }
         }
-        positive("disp_max", self.disp_max)?;
+        positive("disp_max", self.disp_max_value())?;
         positive("dt_stability", self.dt_stability)?;
         positive("skin", self.skin)?;
         if self.frames_per_chunk == 0 {
@@ -778,11 +805,30 @@ impl Config {
         Ok(())
     }
 
-    /// The resolved configuration (k_n filled in) as written to `run.toml`, with the version.
+    /// The resolved configuration (k_n and disp_max filled in) as written to `run.toml`, with
+    /// the version.
     pub fn resolved(&self) -> Config {
         let mut c = self.clone();
         c.kn = Some(self.kn_value());
+        c.disp_max = Some(self.disp_max_value());
         c
+    }
+
+    /// The step bound that runs.
+    pub fn disp_max_value(&self) -> f64 {
+        self.disp_max.unwrap_or_else(|| self.default_disp_max())
+    }
+
+    /// The step bound when `disp_max` is unset: under stress control with the implicit springs
+    /// and the midpoint integrator, the step as accurate as the reference simulator's scheme
+    /// at this stress ([`lfdem_accuracy_step`]); otherwise [`DEFAULT_DISP_MAX`].
+    pub fn default_disp_max(&self) -> f64 {
+        match self.stress {
+            Some(s) if self.implicit_springs && self.integrator == Integrator::Midpoint => {
+                lfdem_accuracy_step(self.dim, s)
+            }
+            _ => DEFAULT_DISP_MAX,
+        }
     }
 
     /// TOML text of `run.toml`: program version, then every key.
@@ -818,7 +864,7 @@ mod tests {
             c.set_tolerance(per_step * 2e-3, Some(Integrator::Euler))
                 .unwrap();
             c.validate().unwrap();
-            assert!((c.disp_max - 2e-3).abs() < 1e-15, "{dim}D");
+            assert!((c.disp_max_value() - 2e-3).abs() < 1e-15, "{dim}D");
             let text = format!(
                 "dim = {dim}\nphi = 0.5\nstress = 1\ntolerance = {}\n",
                 per_step * 2e-3
@@ -843,7 +889,7 @@ mod tests {
                 };
                 c.set_tolerance(1e-3, Some(Integrator::Euler)).unwrap();
                 c.validate().unwrap();
-                c.disp_max
+                c.disp_max_value()
             };
             let ratio = step(1.0) / step(10.0);
             let want = 10f64.powf(ETA_ERROR_STRESS_EXPONENT);
@@ -911,7 +957,10 @@ mod tests {
         assert_eq!(back, c);
         back.validate().unwrap();
         // A step recorded by another error model is not silently replaced on resume.
-        let edited = text.replace(&format!("disp_max = {}", c.disp_max), "disp_max = 0.0007");
+        let edited = text.replace(
+            &format!("disp_max = {}", c.disp_max_value()),
+            "disp_max = 0.0007",
+        );
         assert_ne!(edited, text);
         let e = Config::from_run_toml(&edited)
             .unwrap()
@@ -983,16 +1032,72 @@ mod tests {
     }
 
     #[test]
+    fn the_default_step_is_the_measured_one_of_the_next_listed_stress_and_is_recorded() {
+        for dim in [2, 3] {
+            let table = LFDEM_ACCURACY_STEPS[dim - 2];
+            let at = |stress: f64| Config {
+                dim,
+                phi: 0.5,
+                stress: Some(stress),
+                ..Config::default()
+            };
+            for w in table.windows(2) {
+                assert!(w[0].0 < w[1].0 && w[0].1 >= w[1].1, "{dim}D: {w:?}");
+                let between = (w[0].0 * w[1].0).sqrt();
+                assert_eq!(at(between).disp_max_value(), w[1].1, "{dim}D at {between}");
+            }
+            for &(s, d) in table {
+                assert_eq!(at(s).disp_max_value(), d, "{dim}D at σ̃ = {s}");
+            }
+            assert_eq!(at(table[0].0 / 100.0).disp_max_value(), table[0].1);
+            let last = table[table.len() - 1];
+            assert_eq!(
+                at(last.0 * 100.0).disp_max_value(),
+                last.1.min(DEFAULT_DISP_MAX)
+            );
+
+            // What runs is what run.toml records, so a resumed run keeps its step.
+            let c = at(table[0].0).resolved();
+            assert_eq!(c.disp_max, Some(table[0].1));
+            let back = Config::from_run_toml(&c.to_run_toml().unwrap()).unwrap();
+            assert_eq!(back.disp_max, Some(table[0].1));
+            // A step given is kept; the other schemes keep the fixed default.
+            let given = Config {
+                disp_max: Some(1e-3),
+                ..at(0.1)
+            };
+            assert_eq!(given.disp_max_value(), 1e-3);
+            for other in [
+                Config {
+                    integrator: Integrator::Euler,
+                    ..at(0.1)
+                },
+                Config {
+                    implicit_springs: false,
+                    ..at(0.1)
+                },
+                Config {
+                    stress: None,
+                    rate: Some(1.0),
+                    ..at(0.1)
+                },
+            ] {
+                assert_eq!(other.disp_max_value(), DEFAULT_DISP_MAX);
+            }
+        }
+    }
+
+    #[test]
     fn the_default_is_the_midpoint_step_and_a_tolerance_takes_the_cheaper_measured_scheme() {
         let scene = Config::from_toml_str("stress = 10\n").unwrap();
         assert_eq!(
-            (scene.integrator, scene.disp_max),
-            (Integrator::Midpoint, 3e-3)
+            (scene.integrator, scene.disp_max_value()),
+            (Integrator::Midpoint, lfdem_accuracy_step(2, 10.0))
         );
         let chosen = |text: &str| {
             let c = Config::from_toml_str(text).unwrap();
             c.validate().unwrap();
-            (c.integrator, c.disp_max)
+            (c.integrator, c.disp_max_value())
         };
         // 1 % at 2D σ̃ = 10: Euler's model allows 3.9·10⁻³, fewer solves than midpoint's two
         // per 3·10⁻³.

@@ -311,7 +311,7 @@ fn settings(plan: &Plan, p: &Point) -> (f64, f64, f64, f64) {
         c.strain,
         c.delta,
         c.tolerance.unwrap_or(f64::NAN),
-        c.disp_max,
+        c.disp_max_value(),
     )
 }
 

@@ -187,7 +187,10 @@ struct RunArgs {
     /// goes as 1/(ξ + δ), and δ sets the contact dashpots.
     #[arg(long)]
     delta: Option<f64>,
-    /// Largest non-affine displacement per step (default 3e-3, with the midpoint integrator).
+    /// Largest non-affine displacement per step. Default, with the midpoint integrator under
+    /// stress control: the longest step measured as accurate as the reference simulator's
+    /// scheme at that stress (1.2e-2 up to σ̃ = 1, down to 3e-3 in the thickened states);
+    /// otherwise 3e-3. run.toml records it.
     #[arg(long = "disp-max", conflicts_with = "tolerance")]
     disp_max: Option<f64>,
     /// Accuracy wanted instead of a step bound: the largest relative error of the
@@ -323,7 +326,7 @@ fn build_config(a: &RunArgs) -> Result<Config> {
         c.delta = v;
     }
     if let Some(v) = a.disp_max {
-        c.disp_max = v;
+        c.disp_max = Some(v);
         c.tolerance = None;
     }
     if let Some(v) = a.tolerance {

@@ -964,7 +964,7 @@ impl<S: Space> Simulation<S> {
     /// The longest step keeping the largest non-affine displacement and the strain per step
     /// within `disp_max` (infinite when nothing moves).
     fn displacement_dt(&self) -> f64 {
-        let d = self.config.disp_max;
+        let d = self.config.disp_max_value();
         let mut dt = f64::INFINITY;
         let speed = self.state.max_speed();
         if speed > 0.0 {
@@ -1255,7 +1255,7 @@ impl<S: Space> Simulation<S> {
                 .zip(&self.state.velocity)
                 .map(|(a, b)| S::norm(a.v * tab.b1 + b.v * tab.b2))
                 .fold(rate.abs(), f64::max);
-            let limit = REJECT_GROWTH * self.config.disp_max;
+            let limit = REJECT_GROWTH * self.config.disp_max_value();
             if speed * dt > limit {
                 self.positions = x0;
                 self.orientations = o0;
@@ -1264,7 +1264,7 @@ impl<S: Space> Simulation<S> {
                 self.time = t0;
                 self.neighbors
                     .record(u0.iter().map(|g| S::to3(g.v * -offset)), stage_strain - g0);
-                return Ok(Some(self.config.disp_max / speed));
+                return Ok(Some(self.config.disp_max_value() / speed));
             }
         }
         let mut end_strain = g0 + rate * dt;

@@ -173,7 +173,7 @@ impl Plan {
             // never mixes two schemes (the default became second order after them). The
             // extremes table tests the default.
             c.integrator = crate::Integrator::Euler;
-            c.disp_max = crate::config::EULER_DISP_MAX;
+            c.disp_max = Some(crate::config::EULER_DISP_MAX);
         }
         let scene = &p.scene;
         if let Some(strain) = scene.strain {

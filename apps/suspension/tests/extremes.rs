@@ -34,7 +34,7 @@ fn the_table_has_every_extreme_in_both_dimensions_and_selects_rows_by_name_or_id
         let tol = plan.config(&row("tolerance-max", dim));
         assert_eq!(tol.tolerance, Some(TOLERANCE_RANGE.1));
         tol.validate().expect("the largest tolerance is accepted");
-        assert!(tol.disp_max > plan.config(&row("reference", dim)).disp_max);
+        assert!(tol.disp_max_value() > plan.config(&row("reference", dim)).disp_max_value());
         assert_eq!(plan.config(&row("kn-auto", dim)).kn_rule, KnRule::Auto);
         assert_eq!(row("n2", dim).particles, 2);
         let big = plan.config(&row("n8000", dim));

@@ -25,7 +25,7 @@ fn packing(integrator: Integrator, disp_max: f64, implicit_springs: bool) -> Con
         tangential_dashpot: false,
         kn_per_stress: 0.1 * c.kn_per_stress,
         integrator,
-        disp_max,
+        disp_max: Some(disp_max),
         implicit_springs,
         ..c
     }
@@ -173,7 +173,7 @@ fn two_stage_steps_relax_a_pressed_pair_by_the_trapezoidal_rule() {
             implicit_springs: true,
             integrator,
             // Steps small enough that z grows through (0, 1] over several steps.
-            disp_max: 1e-3,
+            disp_max: Some(1e-3),
             ..Config::default()
         };
         let bx = graph_persistence::PeriodicBox::new_2d(20.0, 20.0).unwrap();
@@ -236,7 +236,7 @@ fn a_two_stage_step_that_would_overshoot_is_retried_shorter() {
             seed: 1,
             fidelity: Fidelity::Drag,
             integrator,
-            disp_max: 3e-3,
+            disp_max: Some(3e-3),
             ..Config::default()
         };
         let mut s = Simulation::<Dim2>::new(&c).unwrap();

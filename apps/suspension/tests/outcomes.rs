@@ -99,7 +99,7 @@ fn a_jamming_run_at_full_fidelity_ends_jammed_not_in_a_failed_factorisation() {
             fidelity: suspension::Fidelity::Full,
             stress: Some(100.0),
             integrator,
-            disp_max: 3e-3,
+            disp_max: Some(3e-3),
             ..jamming()
         };
         let s = suspension::run(&c, &d, false).unwrap();

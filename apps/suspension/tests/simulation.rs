@@ -528,7 +528,7 @@ fn a_branch_with_the_same_config_follows_its_origin_and_a_softer_one_departs() {
     // implicit one by an amount that grows with the step.
     let c = Config {
         integrator: suspension::Integrator::Euler,
-        disp_max: 1e-3,
+        disp_max: Some(1e-3),
         ..cfg(2, 40, 0.75, 5.0)
     };
     let mut a = Simulation::<Dim2>::new(&c).unwrap();
