@@ -251,4 +251,25 @@ fn a_point_without_frames_is_left_out_of_the_drawn_figures_by_name() {
         "{:?}",
         rep.missing
     );
+
+    // With no point left to draw, the figures are missing, and the list says why by stress.
+    for e in std::fs::read_dir(&points).unwrap() {
+        let p = e.unwrap().path();
+        let _ = std::fs::remove_dir_all(p.join("sim"));
+        let _ = std::fs::remove_file(p.join("network").join("diagrams.jsonl"));
+    }
+    let rep = make_report(tmp.path()).unwrap();
+    let missing = rep.missing.join("\n");
+    for what in ["Figures 2–3", "Figure 5"] {
+        let line = rep
+            .missing
+            .iter()
+            .find(|m| m.starts_with(what))
+            .unwrap_or_else(|| panic!("{what} not in {missing}"));
+        assert!(
+            line.contains("σ̃ = 1 (its") && line.contains("σ̃ = 30 (its"),
+            "{line}"
+        );
+        assert!(!line.contains(&tmp.path().display().to_string()), "{line}");
+    }
 }

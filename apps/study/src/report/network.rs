@@ -194,9 +194,9 @@ pub(super) fn fig2_3_network(points: &[PointData], out: &Path) -> anyhow::Result
     let (framed, unframed) = with_last_frames(&group);
     if framed.is_empty() {
         anyhow::bail!(
-            "no point of {} has frames in this folder ({})",
+            "no point of {} has frames in this folder.{}",
             group_label(&key),
-            unframed.join("; ")
+            left_out(&unframed)
         );
     }
     let chosen = spread(framed.len(), 4);

@@ -185,11 +185,15 @@ pub(super) fn fig5_densities(points: &[PointData], out: &Path) -> anyhow::Result
         }
         panels.push((format!("σ̃ = {}", p.stress()), pts, ess));
     }
-    if panels.iter().all(|p| p.1.is_empty()) {
+    if drawn.is_empty() {
         anyhow::bail!(
-            "no finite β0 points after the transient{}",
+            "no point of {} has its diagrams in this folder.{}",
+            group_label(&key),
             super::network::left_out(&unread)
         );
+    }
+    if panels.iter().all(|p| p.1.is_empty()) {
+        anyhow::bail!("no finite β0 points after the transient");
     }
     let fig = DensityFigure {
         title: format!(
