@@ -31,7 +31,7 @@ fn report_of_a_tiny_sweep_has_every_figure() {
     let settings = drag_settings(0.4, 0.1, 3);
     let mut states = grid(&[2], &[0.78], &[1.0, 3.0, 10.0], &[36]);
     states.extend(grid(&[2], &[0.78], &[1.0, 10.0], &[16]));
-    states.extend(grid(&[3], &[0.56], &[1.0, 10.0], &[27]));
+    states.extend(grid(&[3], &[0.56], &[1.0, 10.0], &[27, 64]));
     let sweep = Sweep::create_or_extend(&dir.join("sweep"), "test", settings, &states).unwrap();
     sweep.run_all(&SyntheticSimulator::default(), 2).unwrap();
     let rep = make_report(&dir).unwrap();
@@ -78,7 +78,13 @@ fn report_of_a_tiny_sweep_has_every_figure() {
         assert!(header.contains(&c), "column {c} missing from {header:?}");
     }
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
-    assert_eq!(rows.len(), 7, "{table}");
+    assert_eq!(rows.len(), 9, "{table}");
+    // Both size groups get their boundary figure (the second's stem holds its φ).
+    assert_eq!(
+        numbers.iter().filter(|n| **n == "9").count(),
+        2,
+        "{numbers:?}"
+    );
     let col = |name: &str| header.iter().position(|c| *c == name).unwrap();
     for r in &rows {
         assert!(r.len() >= header.len(), "{r:?}");

@@ -610,7 +610,11 @@ pub(super) fn fig9_boundary(points: &[PointData], out: &Path) -> anyhow::Result<
         let stem = if i == 0 {
             "fig9_boundary".to_string()
         } else {
-            format!("fig9_boundary_{d}d_phi{phi}")
+            // No '.' in a stem: the figure writer would read ".56" as an extension.
+            format!(
+                "fig9_boundary_{d}d_phi{}",
+                phi.to_string().replace('.', "p")
+            )
         };
         boundary_figure(rs, out, &stem)?;
         let table = out.join(format!("{stem}.csv"));
