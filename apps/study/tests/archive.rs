@@ -106,8 +106,13 @@ fn an_archive_reports_like_its_campaign_and_continues_it() {
         !missing.contains("Figure 4") && !missing.contains("Figure 7"),
         "{missing}"
     );
-    // Each reason says its cause once (a message that quotes its cause is not repeated).
-    assert!(missing.contains("(os error"), "{missing}");
+    // Each reason names the points by stress and why (the archive keeps no frames), and says
+    // its cause once (a message that quotes its cause is not repeated).
+    assert!(
+        missing.contains("σ̃ = 1 (its frames were not kept)")
+            && missing.contains("σ̃ = 1 (its diagrams were not kept)"),
+        "{missing}"
+    );
     for line in &from_copy.missing {
         assert!(line.matches("(os error").count() <= 1, "{line}");
     }
