@@ -6,6 +6,7 @@ import pytest
 import graph_persistence as gp
 from conftest import simple_random_graph, sorted_rows
 
+# The example of apps/persistence/README.md.
 README_EDGES = np.array([[0, 1], [2, 3], [1, 2], [0, 2]])
 README_WEIGHTS = np.array([5.0, 4.0, 2.0, 1.5])
 

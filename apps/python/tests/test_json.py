@@ -13,7 +13,7 @@ import graph_persistence as gp
 from conftest import simple_random_graph
 
 REPO = pathlib.Path(__file__).resolve().parents[3]
-# The keys `persistence diagram` writes (README, "The persistence command line").
+# The keys `persistence diagram` writes (apps/persistence/README.md).
 CLI_KEYS = {"order", "floor", "end", "boundary", "vertices", "edges", "excluded_edges", "cut_edges", "diagrams", "total_persistence"}
 
 
