@@ -378,16 +378,21 @@ fn build_config(a: &RunArgs) -> Result<Config> {
     Ok(c)
 }
 
-/// Prints the summary and returns the exit status its outcome calls for; a finished run with
-/// no frame past its transient is an error (nothing was averaged).
-fn report(s: &RunSummary, transient: f64) -> Result<ExitCode> {
+/// Prints the summary of a run with configuration `c` and returns the exit status its outcome
+/// calls for; a finished run with no frame past its transient is an error (nothing was
+/// averaged).
+fn report(s: &RunSummary, c: &Config) -> Result<ExitCode> {
+    let transient = c.transient;
     say!(
-        "{} {}D N={}: {} frames, {} steps, strain {:.4}, {:.1} s",
+        "{} {}D N={}: {} frames, {} steps ({} at disp_max {:e}), strain {:.4}, {:.1} s",
         s.outcome.as_str(),
         s.dim,
         s.particles,
         s.frames,
         s.steps,
+        // Said because the default step follows the stress.
+        c.integrator,
+        c.disp_max_value(),
         s.strain,
         s.wall_seconds
     );
@@ -453,11 +458,11 @@ fn report(s: &RunSummary, transient: f64) -> Result<ExitCode> {
     }
 }
 
-fn resume_dir(dir: &Path, opts: &suspension::RunOptions) -> Result<(RunSummary, f64)> {
+fn resume_dir(dir: &Path, opts: &suspension::RunOptions) -> Result<(RunSummary, Config)> {
     let summary = suspension::resume_with(dir, opts)
         .with_context(|| format!("resuming {}", dir.display()))?;
-    let transient = suspension::folder::RunFolder::new(dir).config()?.transient;
-    Ok((summary, transient))
+    let config = suspension::folder::RunFolder::new(dir).config()?;
+    Ok((summary, config))
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -588,7 +593,7 @@ fn main() -> ExitCode {
 }
 
 fn run_cli(cli: Cli) -> Result<ExitCode> {
-    let (summary, transient) = match cli.command {
+    let (summary, config) = match cli.command {
         Command::Validate {
             quick,
             extremes,
@@ -616,7 +621,7 @@ fn run_cli(cli: Cli) -> Result<ExitCode> {
             let c = build_config(&a)?;
             let s = suspension::run(&c, &a.out, !a.quiet)
                 .with_context(|| format!("running into {}", a.out.display()))?;
-            (s, c.transient)
+            (s, c)
         }
         Command::Resume {
             dir,
@@ -638,5 +643,5 @@ fn run_cli(cli: Cli) -> Result<ExitCode> {
             resume_dir(&dir, &opts)?
         }
     };
-    report(&summary, transient)
+    report(&summary, &config)
 }

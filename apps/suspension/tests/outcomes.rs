@@ -365,6 +365,15 @@ fn the_exit_status_says_how_the_run_ended() {
     let done = suspension(&["resume", "--quiet", &out]);
     assert_eq!(done.status.code(), Some(0), "{}", text(&done.stderr));
     assert!(text(&done.stdout).starts_with("finished"));
+    // The summary names the step that ran, which the default chooses by stress (σ̃ = 10 in
+    // 2D: 6·10⁻³), also on resume.
+    let step = format!(
+        "midpoint at disp_max {:e}",
+        suspension::config::lfdem_accuracy_step(2, 10.0)
+    );
+    for s in [&stop, &done] {
+        assert!(text(&s.stdout).contains(&step), "{}", text(&s.stdout));
+    }
     fs::remove_dir_all(&d).unwrap();
 }
 
