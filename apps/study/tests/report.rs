@@ -1,9 +1,19 @@
 //! The report from a tiny synthetic sweep: every figure the data allow, report.md, and the
 //! missing list. (Synthetic frames: this tests the plumbing, not the physics.)
 
-use study::report::make_report;
+use study::report::{make_report, ReportSummary};
 use study::sweep::{grid, Sweep, SweepSettings};
 use study::synthetic::SyntheticSimulator;
+
+/// The caption of figure `number` (e.g. "2a"); a missing figure fails with the missing list.
+fn caption(rep: &ReportSummary, number: &str) -> String {
+    rep.figures
+        .iter()
+        .find(|f| f.number == number)
+        .unwrap_or_else(|| panic!("figure {number} missing: {:?}", rep.missing))
+        .caption
+        .clone()
+}
 
 /// The tiny sweeps' settings: `drag`, frames every 0.1 strain, no triangles.
 fn drag_settings(strain: f64, transient: f64, seed: u64) -> SweepSettings {
@@ -139,22 +149,18 @@ fn the_one_frame_figures_draw_the_papers_state_when_it_ran() {
         Sweep::create_or_extend(tmp.path(), "t", drag_settings(0.2, 0.0, 4), &states).unwrap();
     sweep.run_all(&SyntheticSimulator::default(), 2).unwrap();
     let rep = make_report(tmp.path()).unwrap();
-    let caption = |n: &str| {
-        rep.figures
-            .iter()
-            .find(|f| f.number == n)
-            .unwrap_or_else(|| panic!("figure {n} missing: {:?}", rep.missing))
-            .caption
-            .clone()
-    };
-    let filtration = caption("2b");
+    let filtration = caption(&rep, "2b");
     assert!(
         filtration.contains("2D φ_A = 0.76, N = 16, σ̃ = 10,")
             && filtration.contains("the paper's state of its filtration figure"),
         "{filtration}"
     );
     // The network snapshots still show the group with the most stresses.
-    assert!(caption("2a").contains("φ_A = 0.78"), "{}", caption("2a"));
+    assert!(
+        caption(&rep, "2a").contains("φ_A = 0.78"),
+        "{}",
+        caption(&rep, "2a")
+    );
 
     let other = tempfile::tempdir().unwrap();
     let sweep = Sweep::create_or_extend(
@@ -233,24 +239,24 @@ fn a_point_without_frames_is_left_out_of_the_drawn_figures_by_name() {
     std::fs::remove_file(stripped.join("network").join("diagrams.jsonl")).unwrap();
 
     let rep = make_report(tmp.path()).unwrap();
-    let caption = |n: &str| {
-        rep.figures
-            .iter()
-            .find(|f| f.number == n)
-            .unwrap_or_else(|| panic!("figure {n} missing: {:?}", rep.missing))
-            .caption
-            .clone()
-    };
     for n in ["2a", "5"] {
-        let c = caption(n);
+        let c = caption(&rep, n);
         assert!(
             c.contains("Left out, not readable here: σ̃ = 3 (its"),
             "figure {n}: {c}"
         );
         assert!(!c.contains("σ̃ = 1 (") && !c.contains("σ̃ = 30 ("), "{c}");
     }
-    assert!(caption("2a").contains("at 2 stresses"), "{}", caption("2a"));
-    assert!(caption("2b").contains("σ̃ = 30,"), "{}", caption("2b"));
+    assert!(
+        caption(&rep, "2a").contains("at 2 stresses"),
+        "{}",
+        caption(&rep, "2a")
+    );
+    assert!(
+        caption(&rep, "2b").contains("σ̃ = 30,"),
+        "{}",
+        caption(&rep, "2b")
+    );
     assert!(rep.figures.iter().any(|f| f.number == "3"));
     assert!(
         rep.missing.iter().all(|m| m.starts_with("Figure 9")),

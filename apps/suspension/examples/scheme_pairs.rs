@@ -117,6 +117,19 @@ fn calibration_constant(dim: usize) -> f64 {
     }
 }
 
+/// A row: the midpoint integrator at `disp_max` `$d`.
+macro_rules! midpoint_row {
+    ($d:literal) => {
+        Row {
+            name: concat!("midpoint, disp_max ", stringify!($d)),
+            apply: |c| {
+                c.integrator = Integrator::Midpoint;
+                c.disp_max = Some($d);
+            },
+        }
+    };
+}
+
 /// The second-order integrators against the converged explicit scheme, with the euler default
 /// and the reference simulator's scheme for the accuracy and the cost to beat.
 const INTEGRATORS: [Row; 10] = [
@@ -163,27 +176,9 @@ const INTEGRATORS: [Row; 10] = [
             c.disp_max = Some(3e-2);
         },
     },
-    Row {
-        name: "midpoint, disp_max 3e-3",
-        apply: |c| {
-            c.integrator = Integrator::Midpoint;
-            c.disp_max = Some(3e-3);
-        },
-    },
-    Row {
-        name: "midpoint, disp_max 1e-2",
-        apply: |c| {
-            c.integrator = Integrator::Midpoint;
-            c.disp_max = Some(1e-2);
-        },
-    },
-    Row {
-        name: "midpoint, disp_max 3e-2",
-        apply: |c| {
-            c.integrator = Integrator::Midpoint;
-            c.disp_max = Some(3e-2);
-        },
-    },
+    midpoint_row!(3e-3),
+    midpoint_row!(1e-2),
+    midpoint_row!(3e-2),
 ];
 
 /// Step halving of the midpoint scheme itself, for states beyond those the explicit reference
@@ -192,20 +187,8 @@ const INTEGRATORS: [Row; 10] = [
 /// reference's own is 1/16 of the default row's and the paired difference of the default row
 /// measures its error to within that.
 const HALVING: [Row; 4] = [
-    Row {
-        name: "midpoint, disp_max 7.5e-4",
-        apply: |c| {
-            c.integrator = Integrator::Midpoint;
-            c.disp_max = Some(7.5e-4);
-        },
-    },
-    Row {
-        name: "midpoint, disp_max 1.5e-3",
-        apply: |c| {
-            c.integrator = Integrator::Midpoint;
-            c.disp_max = Some(1.5e-3);
-        },
-    },
+    midpoint_row!(7.5e-4),
+    midpoint_row!(1.5e-3),
     Row {
         name: "midpoint, disp_max 3e-3 (default)",
         apply: |c| {
@@ -213,13 +196,7 @@ const HALVING: [Row; 4] = [
             c.disp_max = Some(3e-3);
         },
     },
-    Row {
-        name: "midpoint, disp_max 6e-3",
-        apply: |c| {
-            c.integrator = Integrator::Midpoint;
-            c.disp_max = Some(6e-3);
-        },
-    },
+    midpoint_row!(6e-3),
 ];
 
 /// Where the conjugate-gradient solves stop (3D's `sparsified` solve): the reference stops at
@@ -244,19 +221,6 @@ const CG: [Row; 8] = [
     cg_row!(1e-4),
     cg_row!(1e-3),
 ];
-
-/// A row of [`MIDPOINT_STEPS`]: the midpoint integrator at `disp_max` `$d`.
-macro_rules! midpoint_row {
-    ($d:literal) => {
-        Row {
-            name: concat!("midpoint, disp_max ", stringify!($d)),
-            apply: |c| {
-                c.integrator = Integrator::Midpoint;
-                c.disp_max = Some($d);
-            },
-        }
-    };
-}
 
 /// The midpoint step's error as it doubles, against midpoint at a quarter of the default step
 /// (as [`HALVING`]), beside the reference simulator's scheme measured against the same
