@@ -742,53 +742,56 @@ impl<S: Space> Simulation<S> {
         let memory = &self.memory;
         let law = self.law;
         let lub = self.lubrication;
-        let near: Vec<Near<S>> = self
-            .neighbors
-            .pairs
-            .par_iter()
-            .filter_map(|&(i, j)| {
-                let (iu, ju) = (i as usize, j as usize);
-                let (r3, shift) = bx.minimum_image(pos3[iu], pos3[ju]);
-                let d2 = r3[0] * r3[0] + r3[1] * r3[1] + r3[2] * r3[2];
-                let (ai, aj) = (radii[iu], radii[ju]);
-                let reach = ai + aj;
-                if d2 >= reach * reach {
-                    let l = lub?;
-                    let far = reach * (1.0 + 0.5 * l.xi_max);
-                    if d2 >= far * far {
-                        return None;
-                    }
-                    let dist = d2.sqrt();
-                    return Some(Near::Gap(GapPair {
-                        i: iu,
-                        j: ju,
-                        shift,
-                        n: S::from3(r3) * (1.0 / dist),
-                        xi: (2.0 * (dist - reach) / reach).max(0.0),
-                        ai,
-                        aj,
-                    }));
-                }
-                let dist = d2.sqrt();
-                if dist <= 0.0 {
+        let classify = |&(i, j): &(u32, u32)| {
+            let (iu, ju) = (i as usize, j as usize);
+            let (r3, shift) = bx.minimum_image(pos3[iu], pos3[ju]);
+            let d2 = r3[0] * r3[0] + r3[1] * r3[1] + r3[2] * r3[2];
+            let (ai, aj) = (radii[iu], radii[ju]);
+            let reach = ai + aj;
+            if d2 >= reach * reach {
+                let l = lub?;
+                let far = reach * (1.0 + 0.5 * l.xi_max);
+                if d2 >= far * far {
                     return None;
                 }
-                let carried = memory
-                    .binary_search_by(|m| (m.i, m.j).cmp(&(i, j)))
-                    .ok()
-                    .map(|k| memory[k].stretch);
-                Some(Near::Contact(law.evaluate::<S>(
-                    iu,
-                    ju,
+                let dist = d2.sqrt();
+                return Some(Near::Gap(GapPair {
+                    i: iu,
+                    j: ju,
                     shift,
-                    S::from3(r3),
-                    dist,
+                    n: S::from3(r3) * (1.0 / dist),
+                    xi: (2.0 * (dist - reach) / reach).max(0.0),
                     ai,
                     aj,
-                    carried,
-                )))
-            })
-            .collect();
+                }));
+            }
+            let dist = d2.sqrt();
+            if dist <= 0.0 {
+                return None;
+            }
+            let carried = memory
+                .binary_search_by(|m| (m.i, m.j).cmp(&(i, j)))
+                .ok()
+                .map(|k| memory[k].stretch);
+            Some(Near::Contact(law.evaluate::<S>(
+                iu,
+                ju,
+                shift,
+                S::from3(r3),
+                dist,
+                ai,
+                aj,
+                carried,
+            )))
+        };
+        // On one thread the pool would only add a hand-over to its worker per evaluation
+        // (measured: a fifth of this function's time in 2D); the order is the same either way.
+        let pairs = &self.neighbors.pairs;
+        let near: Vec<Near<S>> = if rayon::current_num_threads() > 1 {
+            pairs.par_iter().filter_map(classify).collect()
+        } else {
+            pairs.iter().filter_map(classify).collect()
+        };
         let mut contacts: Vec<Contact<S>> = Vec::with_capacity(near.len());
         let mut gaps: Vec<GapPair<S>> = Vec::new();
         for p in near {
