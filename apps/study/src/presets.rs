@@ -19,7 +19,7 @@ pub struct PresetSweep {
 /// `study quick`: 2D, φ_A = 0.78, N = 300 and N = 150 (two sizes, so that the boundary
 /// comparison of figure 9 exists), σ̃ ∈ {0.5, 1, 2, 5, 10}, 4 strain units (the first dropped
 /// as transient), frames every 0.02. Fidelity `drag`: `full` costs 5–10× more per strain
-/// (apps/suspension/README.md), beyond the budget. σ̃ = 50 is
+/// (apps/suspension/docs/performance.md), beyond the budget. σ̃ = 50 is
 /// left out: at φ_A = 0.78 its η_r ≈ 10³ makes the stiff, slow run alone exceed the budget
 /// (measured: under 2 strain units in 10 minutes at N = 300).
 pub fn quick() -> Vec<PresetSweep> {

@@ -58,7 +58,7 @@ fn bench_full_steps(c: &mut Criterion) {
         (3, 2000, 0.56),
     ];
     for (dim, n, phi) in sizes {
-        // `sparsified`, the 3D default, loses to Cholesky in 2D (the README's `--solver sparsified` bullet).
+        // `sparsified`, the 3D default, loses to Cholesky in 2D (docs/performance.md, the `--solver sparsified` bullet).
         let solvers: &[SolverMethod] = if dim == 3 {
             &[
                 SolverMethod::Cholesky,

@@ -239,7 +239,7 @@ pub struct Config {
     /// the velocity solve as an extra dashpot `k ā Δt`, so its force is the one at the end of
     /// the step and the stability bound `dt_stability` no longer limits the step (only
     /// `disp_max` does). Default on: as accurate as the reference simulator's explicit
-    /// springs at 2–4× fewer steps (measured; apps/suspension/README.md).
+    /// springs at 2–4× fewer steps (measured; apps/suspension/docs/implicit-springs).
     pub implicit_springs: bool,
     /// Time integrator: `midpoint` (default, with [`Config::default_disp_max`]) or `heun`,
     /// second order with two velocity solves per step (with `implicit_springs` the springs

@@ -473,7 +473,7 @@ fn normal_stress_differences_match_lfdem_and_the_pressure_differs_by_its_trace()
         );
         // Our lubrication stresslets are traceless; LF_DEM's keep an isotropic part and its
         // pressure divides the trace by 3 in 2D too: on the contact-free frame our pressure
-        // is 0 and LF_DEM's is not (a convention, documented in the README).
+        // is 0 and LF_DEM's is not (a convention, documented in docs/conventions.md).
         if frame == 0 {
             assert!(stress.trace().abs() < 1e-9 * s.stress);
             assert!(
