@@ -19,6 +19,9 @@
 //!   explicit reference is too expensive (σ̃ ≥ 50 in 3D).
 //! - `cg`: where the conjugate-gradient solves stop (`cg_tolerance` 10⁻¹⁰ … 10⁻³) against the
 //!   10⁻¹² of earlier runs.
+//! - `predictor`: where the first stage of a midpoint step stops (`predictor_cg_tolerance`
+//!   10⁻⁴ … 10⁻¹, the rest at 10⁻⁶), with the 10⁻⁶ of both stages, against `cg`'s reference,
+//!   at the default step of the stress.
 //! - `midpoint-steps`: the midpoint step doubled from 1.5·10⁻³ to 2.4·10⁻², and the reference
 //!   simulator's scheme, against midpoint at 7.5·10⁻⁴: the largest step as accurate as that
 //!   scheme, stress by stress.
@@ -206,7 +209,10 @@ macro_rules! cg_row {
     ($t:literal) => {
         Row {
             name: concat!("cg_tolerance ", stringify!($t)),
-            apply: |c| c.cg_tolerance = $t,
+            apply: |c| {
+                c.cg_tolerance = $t;
+                c.predictor_cg_tolerance = $t;
+            },
         }
     };
 }
@@ -220,6 +226,27 @@ const CG: [Row; 8] = [
     cg_row!(1e-5),
     cg_row!(1e-4),
     cg_row!(1e-3),
+];
+
+/// Where the first stage of a midpoint step stops its conjugate gradients (everything else at
+/// the default `cg_tolerance` 10⁻⁶), against [`CG`]'s reference.
+/// A row of [`PREDICTOR`].
+macro_rules! predictor_row {
+    ($t:literal) => {
+        Row {
+            name: concat!("predictor_cg_tolerance ", stringify!($t)),
+            apply: |c| c.predictor_cg_tolerance = $t,
+        }
+    };
+}
+
+const PREDICTOR: [Row; 6] = [
+    cg_row!(1e-12),
+    cg_row!(1e-6),
+    predictor_row!(1e-4),
+    predictor_row!(1e-3),
+    predictor_row!(1e-2),
+    predictor_row!(1e-1),
 ];
 
 /// The midpoint step's error as it doubles, against midpoint at a quarter of the default step
@@ -274,7 +301,7 @@ struct Window {
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let usage =
-        "usage: scheme_pairs schemes|stiffness|tolerance|integrators|halving|cg|midpoint-steps DIM N \
+        "usage: scheme_pairs schemes|stiffness|tolerance|integrators|halving|cg|predictor|midpoint-steps DIM N \
                  PHI STRESS \
                  [WINDOWS] [WINDOW] [SPACING] [TRANSIENT] [SEED] [SETTLE]";
     let rows: &[Row] = match args.first().map(String::as_str) {
@@ -284,6 +311,7 @@ fn main() {
         Some("integrators") if args.len() >= 5 => &INTEGRATORS,
         Some("halving") if args.len() >= 5 => &HALVING,
         Some("cg") if args.len() >= 5 => &CG,
+        Some("predictor") if args.len() >= 5 => &PREDICTOR,
         Some("midpoint-steps") if args.len() >= 5 => &MIDPOINT_STEPS,
         _ => {
             eprintln!("{usage}");
@@ -302,14 +330,25 @@ fn main() {
         args[0].as_str(),
         "schemes" | "stiffness" | "tolerance" | "integrators"
     );
+    // The first stage's rule is measured at the step the default takes at the stress.
     let (integrator, disp_max) = if euler_base {
-        (Integrator::Euler, 1e-3)
+        (Integrator::Euler, Some(1e-3))
+    } else if args[0] == "predictor" {
+        (Config::default().integrator, None)
     } else {
-        (Config::default().integrator, DEFAULT_DISP_MAX)
+        (Config::default().integrator, Some(DEFAULT_DISP_MAX))
+    };
+    // The sets measured before the first stage had its own stopping rule solve it like the
+    // second.
+    let predictor_cg_tolerance = if args[0] == "predictor" {
+        Config::default().predictor_cg_tolerance
+    } else {
+        Config::default().cg_tolerance
     };
     let config = Config {
         integrator,
-        disp_max: Some(disp_max),
+        disp_max,
+        predictor_cg_tolerance,
         dim: num(1, 2.0) as usize,
         particles: num(2, 500.0) as usize,
         phi: num(3, 0.78),

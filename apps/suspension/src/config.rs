@@ -183,6 +183,12 @@ pub struct Config {
     /// `|b − R x|` at most this fraction of `|b|` (default [`DEFAULT_CG_TOLERANCE`]).
     /// `cholesky` solves exactly and ignores it.
     pub cg_tolerance: f64,
+    /// Where the conjugate-gradient solves of a midpoint step's first stage stop, at states
+    /// that are not frames (default [`DEFAULT_PREDICTOR_CG_TOLERANCE`]). That stage's
+    /// velocities only place the second stage, whose velocities make the step, so their
+    /// error enters the step at second order; frames are always solved to `cg_tolerance`.
+    /// Other integrators and `cholesky` ignore it.
+    pub predictor_cg_tolerance: f64,
     /// Frame output format.
     pub format: FrameFormat,
     /// Friction coefficient μ.
@@ -311,6 +317,8 @@ pub fn lfdem_accuracy_step(dim: usize, stress: f64) -> f64 {
 pub const DEFAULT_CG_TOLERANCE: f64 = 1e-6;
 /// The stopping rule of runs made before [`Config::cg_tolerance`] was a key.
 pub const LEGACY_CG_TOLERANCE: f64 = 1e-12;
+/// The first stage's stopping rule (see [`Config::predictor_cg_tolerance`]).
+pub const DEFAULT_PREDICTOR_CG_TOLERANCE: f64 = 1e-3;
 
 /// The step bound of the reference simulator's scheme (explicit springs, Euler), the default
 /// with Euler before [`DEFAULT_INTEGRATOR`] was second order.
@@ -331,6 +339,7 @@ impl Default for Config {
             xi_max: 0.5,
             solver: SolverMethod::Auto,
             cg_tolerance: DEFAULT_CG_TOLERANCE,
+            predictor_cg_tolerance: DEFAULT_PREDICTOR_CG_TOLERANCE,
             format: FrameFormat::Columnar,
             mu: 1.0,
             friction_bound: FrictionBound::FnMinusF0,
@@ -550,12 +559,15 @@ impl Config {
     /// the run started, so it takes the value that run had, not today's default
     /// (`implicit_springs`: false, the explicit springs of earlier versions;
     /// `one_body_stresslet`: true, which earlier versions always added; `integrator`:
-    /// `euler`, the only one there was; `cg_tolerance`: [`LEGACY_CG_TOLERANCE`]).
+    /// `euler`, the only one there was; `cg_tolerance`: [`LEGACY_CG_TOLERANCE`];
+    /// `predictor_cg_tolerance`: the run's `cg_tolerance`, every stage solved alike).
     pub fn from_run_toml(text: &str) -> Result<Config, SimError> {
         let mut table = Self::table(text)?;
-        table
+        let cg = table
             .entry("cg_tolerance")
-            .or_insert(toml::Value::Float(LEGACY_CG_TOLERANCE));
+            .or_insert(toml::Value::Float(LEGACY_CG_TOLERANCE))
+            .clone();
+        table.entry("predictor_cg_tolerance").or_insert(cg);
         table
             .entry("integrator")
             .or_insert(toml::Value::String(Integrator::Euler.as_str().into()));
@@ -684,6 +696,15 @@ impl Config {
                 format!(
                     "must be in (0, 1) (a relative residual), got {}",
                     self.cg_tolerance
+                ),
+            ));
+        }
+        if !(self.predictor_cg_tolerance > 0.0 && self.predictor_cg_tolerance < 1.0) {
+            return Err(bad(
+                "predictor_cg_tolerance",
+                format!(
+                    "must be in (0, 1) (a relative residual), got {}",
+                    self.predictor_cg_tolerance
                 ),
             ));
         }
@@ -1178,6 +1199,46 @@ mod tests {
         assert_eq!(
             Config::from_run_toml(&old).unwrap().cg_tolerance,
             LEGACY_CG_TOLERANCE
+        );
+    }
+
+    #[test]
+    fn the_predictor_tolerance_is_recorded_and_older_runs_solve_every_stage_alike() {
+        for bad_value in [0.0, 1.0, -1e-3, f64::NAN] {
+            let c = Config {
+                stress: Some(1.0),
+                predictor_cg_tolerance: bad_value,
+                ..Config::default()
+            };
+            let msg = c.validate().unwrap_err().to_string();
+            assert!(msg.contains("predictor_cg_tolerance"), "{bad_value}: {msg}");
+        }
+        let c = Config {
+            stress: Some(1.0),
+            cg_tolerance: 1e-7,
+            predictor_cg_tolerance: 2e-3,
+            ..Config::default()
+        };
+        let written = Config::from_run_toml(&c.to_run_toml().unwrap()).unwrap();
+        assert_eq!(written.predictor_cg_tolerance, 2e-3, "run.toml records it");
+        // A run from before the key solved its first stages at its own cg_tolerance.
+        let old = run_toml_without(&c, "predictor_cg_tolerance");
+        assert_eq!(
+            Config::from_run_toml(&old).unwrap().predictor_cg_tolerance,
+            1e-7
+        );
+        // One from before either key, at the old stopping rule.
+        let older: String = old
+            .lines()
+            .filter(|l| !l.starts_with("cg_tolerance"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        let resumed = Config::from_run_toml(&older).unwrap();
+        assert_eq!(resumed.cg_tolerance, LEGACY_CG_TOLERANCE);
+        assert_eq!(resumed.predictor_cg_tolerance, LEGACY_CG_TOLERANCE);
+        assert_eq!(
+            Config::default().predictor_cg_tolerance,
+            DEFAULT_PREDICTOR_CG_TOLERANCE
         );
     }
 

@@ -162,6 +162,9 @@ pub trait ResistanceSolver<S: Space>: Send {
     /// Forgets state carried from step to step beyond the guesses (the lagged factor), so
     /// that the next steps depend only on what a checkpoint stores.
     fn restart(&mut self) {}
+    /// Where the next conjugate-gradient solves stop (relative residual); solvers without
+    /// them ignore it.
+    fn set_cg_tolerance(&mut self, _tolerance: f64) {}
 }
 
 /// One-body drag plus `Bᵀ D B` pair blocks, solved by conjugate gradients with a Jacobi

@@ -60,7 +60,8 @@ pub mod sparse_solve;
 pub mod validate;
 
 pub use config::{
-    Config, Control, Fidelity, FrameFormat, FrictionBound, Integrator, KnRule, DEFAULT_CG_TOLERANCE,
+    Config, Control, Fidelity, FrameFormat, FrictionBound, Integrator, KnRule,
+    DEFAULT_CG_TOLERANCE, DEFAULT_PREDICTOR_CG_TOLERANCE,
 };
 pub use error::SimError;
 pub use frame::{Frame, Interaction, InteractionKind};

@@ -654,12 +654,28 @@ impl<S: Space> Simulation<S> {
 
     /// Evaluates the current configuration: contacts, velocities, stress and shear rate.
     pub fn compute(&mut self) -> Result<(), SimError> {
-        self.evaluate(None)
+        self.evaluate(None, self.config.cg_tolerance)
     }
 
-    /// [`Simulation::compute`], or the second stage of a two-stage step.
-    fn evaluate(&mut self, stage: Option<SecondStage<'_, S>>) -> Result<(), SimError> {
+    /// Where the iterative solves stop in the first evaluation of a step that is not a
+    /// frame: [`Config::predictor_cg_tolerance`] for midpoint, whose step takes only the
+    /// second stage's velocities; `cg_tolerance` for the integrators that use the first's.
+    fn first_stage_tolerance(&self) -> f64 {
+        match self.config.integrator {
+            Integrator::Midpoint => self.config.predictor_cg_tolerance,
+            Integrator::Euler | Integrator::Heun => self.config.cg_tolerance,
+        }
+    }
+
+    /// [`Simulation::compute`], or the second stage of a two-stage step, with the iterative
+    /// solves stopping at `cg_tolerance`.
+    fn evaluate(
+        &mut self,
+        stage: Option<SecondStage<'_, S>>,
+        cg_tolerance: f64,
+    ) -> Result<(), SimError> {
         let clock = std::time::Instant::now();
+        self.solver.set_cg_tolerance(cg_tolerance);
         let bx = self.sheared_box();
         let (mut contacts, gaps) = self.interactions(&bx, stage.as_ref());
         // The step the springs are implicit over (0: explicit), and the time of the dashpot
@@ -1048,7 +1064,7 @@ impl<S: Space> Simulation<S> {
                     if self.config.implicit_springs {
                         self.spring_dt = self.capped_spring_dt(shorter);
                     }
-                    self.compute()?;
+                    self.evaluate(None, self.first_stage_tolerance())?;
                     dt = shorter.min(self.choose_dt());
                 }
             }
@@ -1082,9 +1098,16 @@ impl<S: Space> Simulation<S> {
             next.is_some_and(|f| strain >= f - 1e-9 * f.abs().max(1.0))
         };
         while self.strain < end - 1e-12 {
-            self.compute()?;
+            // A frame is solved to `cg_tolerance`, whatever the step does with it.
+            let framed = due(self.strain, next);
+            let tolerance = if framed {
+                self.config.cg_tolerance
+            } else {
+                self.first_stage_tolerance()
+            };
+            self.evaluate(None, tolerance)?;
             on(self, Event::Computed)?;
-            if due(self.strain, next) {
+            if framed {
                 on(self, Event::Frame)?;
                 next = frames.next();
             }
@@ -1242,13 +1265,17 @@ impl<S: Space> Simulation<S> {
         } else {
             (0.0, 0.0)
         };
-        self.evaluate(Some(SecondStage {
-            step: dt,
-            dashpot,
-            back,
-            velocity: &u0,
-            rate: r0,
-        }))?;
+        let cg_tolerance = self.config.cg_tolerance;
+        self.evaluate(
+            Some(SecondStage {
+                step: dt,
+                dashpot,
+                back,
+                velocity: &u0,
+                rate: r0,
+            }),
+            cg_tolerance,
+        )?;
         // Corrector: from the start, with the combined rate and velocities.
         let r1 = self.state.rate;
         let rate = tab.b1 * r0 + tab.b2 * r1;

@@ -500,6 +500,10 @@ impl<S: Space> ResistanceSolver<S> for SparseSolver<S> {
         Ok(())
     }
 
+    fn set_cg_tolerance(&mut self, tolerance: f64) {
+        self.pcg.tolerance = tolerance;
+    }
+
     fn restart(&mut self) {
         self.lag.refresh = true;
     }

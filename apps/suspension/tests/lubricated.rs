@@ -13,7 +13,8 @@ use suspension::output::RHEOLOGY_FILE;
 use suspension::space::{Gen, Space};
 use suspension::sparse_hydro::{SolverMethod, SparseSolver};
 use suspension::{
-    Config, Dim2, Dim3, Fidelity, Integrator, InteractionKind, RunOptions, Simulation,
+    Config, Dim2, Dim3, Event, Fidelity, Guards, Integrator, InteractionKind, RunOptions,
+    Simulation,
 };
 
 const LEVELS: [Fidelity; 2] = [Fidelity::Normal, Fidelity::Full];
@@ -30,6 +31,7 @@ fn the_solve_balances_forces_to_1e_10_relative() {
             let c = Config {
                 solver,
                 cg_tolerance: 1e-12,
+                predictor_cg_tolerance: 1e-12,
                 ..cfg(2, 60, 0.78, 10.0, fidelity)
             };
             let mut s = Simulation::<Dim2>::new(&c).unwrap();
@@ -44,6 +46,7 @@ fn the_solve_balances_forces_to_1e_10_relative() {
         }
         let c = Config {
             cg_tolerance: 1e-12,
+            predictor_cg_tolerance: 1e-12,
             ..cfg(3, 60, 0.56, 10.0, fidelity)
         };
         let mut s = Simulation::<Dim3>::new(&c).unwrap();
@@ -63,6 +66,7 @@ fn the_sparsified_solve_follows_the_direct_one() {
         let c = Config {
             solver,
             cg_tolerance: 1e-12,
+            predictor_cg_tolerance: 1e-12,
             ..cfg(3, 60, 0.56, 10.0, Fidelity::Full)
         };
         let mut s = Simulation::<Dim3>::new(&c).unwrap();
@@ -92,6 +96,7 @@ fn the_cg_tolerance_sets_where_the_iterative_solves_stop() {
     let run = |cg_tolerance| {
         let c = Config {
             cg_tolerance,
+            predictor_cg_tolerance: cg_tolerance,
             ..cfg(3, 60, 0.56, 10.0, Fidelity::Full)
         };
         let mut s = Simulation::<Dim3>::new(&c).unwrap();
@@ -113,6 +118,65 @@ fn the_cg_tolerance_sets_where_the_iterative_solves_stop() {
         loose_residual > 1e3 * tight_residual && loose_residual < 1e-3,
         "{loose_residual:e} against {tight_residual:e}"
     );
+}
+
+#[test]
+fn a_midpoint_steps_first_stage_stops_at_the_predictor_tolerance_except_at_frames() {
+    // Balance residual of every first-stage state, split by whether it was a frame; and the
+    // iterations of the whole run.
+    let run = |integrator, predictor_cg_tolerance| {
+        let c = Config {
+            integrator,
+            cg_tolerance: 1e-12,
+            predictor_cg_tolerance,
+            ..cfg(3, 60, 0.56, 10.0, Fidelity::Full)
+        };
+        let mut s = Simulation::<Dim3>::new(&c).unwrap();
+        let frames = (1..=8).map(|k| 0.004 * k as f64);
+        let (mut framed, mut other) = (Vec::new(), Vec::new());
+        let (mut last, mut iterations) = (f64::NAN, 0);
+        let mut is_frame = false;
+        s.advance_to(0.032, frames, &mut Guards::default(), |s, event| {
+            match event {
+                Event::Computed => {
+                    last = s.balance_residual_relative();
+                    is_frame = false;
+                    iterations += s.state().iterations;
+                }
+                Event::Frame => is_frame = true,
+                Event::Stepped { .. } => {
+                    iterations += s.state().iterations;
+                    if is_frame { &mut framed } else { &mut other }.push(last)
+                }
+            }
+            Ok::<(), suspension::SimError>(())
+        })
+        .unwrap();
+        let worst = |v: &[f64]| v.iter().cloned().fold(0.0, f64::max);
+        assert!(
+            framed.len() >= 4 && other.len() >= 4,
+            "{framed:?} {other:?}"
+        );
+        (worst(&framed), worst(&other), iterations)
+    };
+    let (frames, others, loose) = run(Integrator::Midpoint, 1e-2);
+    assert!(
+        frames < 1e-10,
+        "frames are solved to cg_tolerance: {frames:e}"
+    );
+    assert!(
+        others > 1e-6 && others < 1e-1,
+        "the other first stages stop early: {others:e}"
+    );
+    let (_, tight_others, tight) = run(Integrator::Midpoint, 1e-12);
+    assert!(tight_others < 1e-10, "{tight_others:e}");
+    assert!(
+        (loose as f64) < 0.8 * tight as f64,
+        "iterations: {loose} with a loose first stage against {tight}"
+    );
+    // Heun's step takes the first stage's velocities too: it ignores the key.
+    let (_, heun_others, _) = run(Integrator::Heun, 1e-2);
+    assert!(heun_others < 1e-10, "{heun_others:e}");
 }
 
 #[test]
@@ -366,6 +430,7 @@ fn rotations_are_left_out_without_friction_or_shear_modes() {
     let c3 = Config {
         mu: 0.0,
         cg_tolerance: 1e-12,
+        predictor_cg_tolerance: 1e-12,
         ..cfg(3, 50, 0.56, 10.0, Fidelity::Normal)
     };
     let mut s3 = Simulation::<Dim3>::new(&c3).unwrap();
