@@ -317,7 +317,10 @@ pub fn lfdem_accuracy_step(dim: usize, stress: f64) -> f64 {
 pub const DEFAULT_CG_TOLERANCE: f64 = 1e-6;
 /// The stopping rule of runs made before [`Config::cg_tolerance`] was a key.
 pub const LEGACY_CG_TOLERANCE: f64 = 1e-12;
-/// The first stage's stopping rule (see [`Config::predictor_cg_tolerance`]).
+/// The first stage's stopping rule (see [`Config::predictor_cg_tolerance`]). Paired windows
+/// (3D N = 500, φ = 0.56, σ̃ = 1, 10, 100; apps/suspension/docs/scheme-pairs) move η_r by
+/// 0.003–0.05 %, within 1.6 standard errors of zero and below the step's own error, for
+/// 11–21 % less time; at 10⁻² a bias appears at σ̃ = 1.
 pub const DEFAULT_PREDICTOR_CG_TOLERANCE: f64 = 1e-3;
 
 /// The step bound of the reference simulator's scheme (explicit springs, Euler), the default
