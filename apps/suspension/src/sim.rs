@@ -1083,6 +1083,8 @@ impl<S: Space> Simulation<S> {
     /// [`Stop`] of the `guards`. A frame is due where the strain reaches the next of `frames`
     /// (increasing strains, each landed on; to round-off, relative beyond unit strain). While
     /// frames remain, the end state is computed as well, and is a frame if one is due there.
+    /// With midpoint, a state that is not a frame is solved only to
+    /// [`Config::predictor_cg_tolerance`] (its velocities serve the step, not the record).
     pub fn advance_to<E: From<SimError>>(
         &mut self,
         end: f64,
