@@ -693,23 +693,16 @@ impl Config {
                 ),
             ));
         }
-        if !(self.cg_tolerance > 0.0 && self.cg_tolerance < 1.0) {
-            return Err(bad(
-                "cg_tolerance",
-                format!(
-                    "must be in (0, 1) (a relative residual), got {}",
-                    self.cg_tolerance
-                ),
-            ));
-        }
-        if !(self.predictor_cg_tolerance > 0.0 && self.predictor_cg_tolerance < 1.0) {
-            return Err(bad(
-                "predictor_cg_tolerance",
-                format!(
-                    "must be in (0, 1) (a relative residual), got {}",
-                    self.predictor_cg_tolerance
-                ),
-            ));
+        for (key, residual) in [
+            ("cg_tolerance", self.cg_tolerance),
+            ("predictor_cg_tolerance", self.predictor_cg_tolerance),
+        ] {
+            if !(residual > 0.0 && residual < 1.0) {
+                return Err(bad(
+                    key,
+                    format!("must be in (0, 1) (a relative residual), got {residual}"),
+                ));
+            }
         }
         if !(self.mu.is_finite() && self.mu >= 0.0) {
             return Err(bad("mu", format!("must be ≥ 0, got {}", self.mu)));
