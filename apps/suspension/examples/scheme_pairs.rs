@@ -228,9 +228,7 @@ const CG: [Row; 8] = [
     cg_row!(1e-3),
 ];
 
-/// Where the first stage of a midpoint step stops its conjugate gradients (everything else at
-/// the default `cg_tolerance` 10⁻⁶), against [`CG`]'s reference.
-/// A row of [`PREDICTOR`].
+/// A row of [`PREDICTOR`]: the first stage of a midpoint step stopping at `$t`.
 macro_rules! predictor_row {
     ($t:literal) => {
         Row {
@@ -240,6 +238,8 @@ macro_rules! predictor_row {
     };
 }
 
+/// Where the first stage of a midpoint step stops its conjugate gradients (everything else at
+/// the default `cg_tolerance` 10⁻⁶), against [`CG`]'s reference.
 const PREDICTOR: [Row; 6] = [
     cg_row!(1e-12),
     cg_row!(1e-6),
@@ -330,17 +330,17 @@ fn main() {
         args[0].as_str(),
         "schemes" | "stiffness" | "tolerance" | "integrators"
     );
-    // The first stage's rule is measured at the step the default takes at the stress.
+    // The first stage's rule is measured at the step the default takes at the stress; the
+    // sets measured before it had its own stopping rule solve the first stage like the second.
+    let predictor_set = args[0] == "predictor";
     let (integrator, disp_max) = if euler_base {
         (Integrator::Euler, Some(1e-3))
-    } else if args[0] == "predictor" {
+    } else if predictor_set {
         (Config::default().integrator, None)
     } else {
         (Config::default().integrator, Some(DEFAULT_DISP_MAX))
     };
-    // The sets measured before the first stage had its own stopping rule solve it like the
-    // second.
-    let predictor_cg_tolerance = if args[0] == "predictor" {
+    let predictor_cg_tolerance = if predictor_set {
         Config::default().predictor_cg_tolerance
     } else {
         Config::default().cg_tolerance

@@ -187,7 +187,7 @@ pub struct Config {
     /// that are not frames (default [`DEFAULT_PREDICTOR_CG_TOLERANCE`]). That stage's
     /// velocities only place the second stage, whose velocities make the step, so their
     /// error enters the step at second order; frames are always solved to `cg_tolerance`.
-    /// Other integrators and `cholesky` ignore it.
+    /// It applies where `cg_tolerance` does; other integrators ignore it.
     pub predictor_cg_tolerance: f64,
     /// Frame output format.
     pub format: FrameFormat,
